@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.22)
+project(aimppi VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Active interaction-aware MPPI planning engine")
+
+# Options are on only when aimppi is the top-level project, so that a parent
+# project embedding aimppi with add_subdirectory gets the library alone.
+set(_aimppi_top OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_aimppi_top ON)
+endif()
+option(AIMPPI_BUILD_TESTS "Build the test suite" ${_aimppi_top})
+option(AIMPPI_BUILD_BENCH "Build the benchmarks" ${_aimppi_top})
+option(AIMPPI_BUILD_APPS "Build the aimppi command-line program" ${_aimppi_top})
+option(AIMPPI_INSTALL "Generate install rules and the CMake package" ${_aimppi_top})
+option(AIMPPI_SIMD "Build the xsimd kernel variants (off: scalar kernels only)" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(AimppiDependencies)
+include(AimppiTargets)
+
+add_subdirectory(kernels)
+add_subdirectory(planner)
+add_subdirectory(graph)
+add_subdirectory(sim)
+
+# The umbrella target users link: aimppi::aimppi.
+add_library(aimppi INTERFACE)
+add_library(aimppi::aimppi ALIAS aimppi)
+target_link_libraries(aimppi INTERFACE aimppi_graph)
+
+if(AIMPPI_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(AIMPPI_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(AIMPPI_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(AIMPPI_INSTALL)
+  include(AimppiInstall)
+endif()

@@ -1,0 +1,18 @@
+// The aimppi subcommands. Each returns the process exit status; usage errors
+// are thrown as cli::UsageError and reported by main().
+#pragma once
+
+#include "cli.hpp"
+
+namespace aimppi::cli {
+
+// `aimppi run`: the path-tracking demo (scenario "path-tracking").
+int run_path_tracking(const Args& args);
+// `aimppi run --scenario NAME ...`: a closed-loop simulator episode.
+int run_scenario(const Args& args);
+// `aimppi gen-data`: a training data set from the simulator.
+int gen_data(const Args& args);
+// `aimppi bench`: the planning-cycle benchmark.
+int bench(const Args& args);
+
+}  // namespace aimppi::cli

@@ -1,0 +1,69 @@
+// aimppi: the command-line front end of the planning engine.
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "aimppi/version.hpp"
+#include "commands.hpp"
+
+namespace {
+
+const char* kUsage = R"(aimppi - active interaction-aware MPPI planning engine
+
+usage: aimppi <command> [options]
+
+commands:
+  run       one closed-loop episode and its metrics
+              --scenario NAME   path-tracking (default), adjacent-merge,
+                                onramp-merge, left-turn
+              --seed N          episode seed (default 1)
+              --plot FILE       write a PNG of the episode
+              (aimppi run --scenario NAME --help lists the scenario options)
+  gen-data  write a training data set from the simulator
+              --out DIR --episodes N
+  bench     the planning-cycle benchmark
+              --workload NAME   tracking (default)
+  help      this text
+
+common options:
+  --json    print one JSON object on standard output instead of text
+  --help    show help
+
+Errors go to standard error with exit status 2 (usage) or 1 (failure).
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace aimppi::cli;
+  if (argc < 2) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (cmd == "--version") {
+    std::cout << "aimppi " << aimppi::kVersionString << "\n";
+    return 0;
+  }
+  try {
+    const Args args = Args::parse(argc, argv, 2, {"json", "help", "quiet"});
+    if (cmd == "run") {
+      const std::string scenario = args.get_string("scenario", "path-tracking");
+      return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);
+    }
+    if (cmd == "gen-data") return gen_data(args);
+    if (cmd == "bench") return bench(args);
+    std::cerr << "aimppi: unknown command '" << cmd << "' (see aimppi --help)\n";
+    return 2;
+  } catch (const UsageError& e) {
+    std::cerr << "aimppi " << cmd << ": " << e.message << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "aimppi " << cmd << ": " << e.what() << "\n";
+    return 1;
+  }
+}

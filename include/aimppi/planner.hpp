@@ -1,0 +1,52 @@
+// The planner: one object per vehicle, set up once, then plan() every cycle.
+//
+// Setup (the constructor) validates the options and allocates every buffer,
+// the worker arena and the flow graph; plan() then allocates nothing. plan()
+// never throws, aborts or prints: bad input (non-finite states, an empty or
+// oversized route, invalid options) yields a Plan whose status names the
+// problem and whose controls brake to a stop within the vehicle's limits
+// (fallback = true).
+//
+// Results are deterministic: the same options, the same sequence of scenes
+// and the same seed give bit-identical plans whatever the thread count.
+//
+// Thread-safety: one Planner must not be used from two threads at once;
+// distinct Planners are independent.
+#pragma once
+
+#include <memory>
+
+#include "aimppi/options.hpp"
+#include "aimppi/plan.hpp"
+#include "aimppi/types.hpp"
+
+namespace aimppi {
+
+class Planner {
+ public:
+  explicit Planner(const PlannerOptions& options = PlannerOptions());
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  // Result of setup: not ok when the options were invalid (every plan() is
+  // then a fallback carrying this status).
+  const Status& setup_status() const;
+  const PlannerOptions& options() const;
+
+  // Runs one planning cycle. The returned reference stays valid until the
+  // next call to plan() or reset().
+  const Plan& plan(const Scene& scene);
+
+  // Forgets the warm start (the next cycle starts from zero controls).
+  void reset();
+
+  // Name of the SIMD instruction set the kernels dispatched to, e.g. "avx512bw".
+  const char* kernel_isa() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace aimppi

@@ -1,0 +1,42 @@
+// Drives the ego with aimppi::Planner: each step builds an aimppi::Scene
+// (ego state, agent tracks with the last 2 s at 0.1 s, the map's lanes, the
+// route = the ego's target path, the target speed) and applies the plan's
+// first control.
+//
+// Reported channels: fallback (0/1), min_cost, mean_cost, effective_sample_size,
+// cost_total, cost_risk, plan_ms; plus the planned trajectory's rear-axle
+// positions (plan_points() = horizon + 1).
+// Thread-safety: as aimppi::Planner (one episode at a time).
+#pragma once
+
+#include <memory>
+
+#include "aimppi/options.hpp"
+#include "aimppi/planner.hpp"
+#include "aimppi/sim/controller.hpp"
+
+namespace aimppi::sim {
+
+class PlannerController final : public EgoController {
+ public:
+  // options.vehicle is replaced by the scenario's vehicle at reset() so that
+  // the planner's model is the simulated ego; options.mppi.seed is mixed with
+  // the episode seed.
+  explicit PlannerController(const PlannerOptions& options = PlannerOptions());
+  ~PlannerController() override;
+
+  std::string name() const override { return "planner"; }
+  std::vector<std::string> report_channels() const override;
+  int plan_points() const override;
+  Status reset(const EgoTask& task, std::uint64_t seed) override;
+  Status act(const Observation& obs, Control* control, ControllerReport* report) override;
+  std::string describe_json() const override;
+
+ private:
+  PlannerOptions options_;
+  std::unique_ptr<Planner> planner_;
+  EgoTask task_;
+  Scene scene_;
+};
+
+}  // namespace aimppi::sim

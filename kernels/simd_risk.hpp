@@ -1,0 +1,61 @@
+// SIMD mixture_risk, lanes over ego poses (the samples of one cluster at one
+// step). Each mixture component is broadcast; a component far from every
+// lane (beyond the disk kernel's window) costs only the distance test.
+#pragma once
+
+#include "kernels/kernels.hpp"
+#include "kernels/simd_common.hpp"
+#include "kernels/simd_disk.hpp"
+
+namespace aimppi::kernels::detail {
+
+template <class A, class Io>
+inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
+                       const float* es, const float* ax, const float* ay, const float* ac,
+                       const float* as, const float* w, int hyps, float* p, float* survival,
+                       const Io& io) {
+  using F = Floats<A>;
+  const F x = io.load(ex), y = io.load(ey), c = io.load(ec), s = io.load(es);
+  // Ego circle centres are fixed over the components.
+  F cx[RiskGeometry::kMaxCircles], cy[RiskGeometry::kMaxCircles];
+  for (int e = 0; e < g.ego_circles; ++e) {
+    cx[e] = x + F(g.ego_offsets[e]) * c;
+    cy[e] = y + F(g.ego_offsets[e]) * s;
+  }
+  const F inv_sigma(1.0f / g.sigma);
+  const F b_norm((g.ego_radius + g.agent_radius) * (1.0f / g.sigma));
+  F acc(0.0f);
+  for (int h = 0; h < hyps; ++h) {
+    F d2_min(INFINITY);
+    for (int a = 0; a < g.agent_circles; ++a) {
+      const F mx(ax[h] + g.agent_offsets[a] * ac[h]);
+      const F my(ay[h] + g.agent_offsets[a] * as[h]);
+      for (int e = 0; e < g.ego_circles; ++e) {
+        const F dx = mx - cx[e], dy = my - cy[e];
+        d2_min = xsimd::min(dx * dx + dy * dy, d2_min);
+      }
+    }
+    acc = xsimd::fma(F(w[h]), disk_batch<A>(xsimd::sqrt(d2_min) * inv_sigma, b_norm), acc);
+  }
+  acc = xsimd::min(acc, F(1.0f));
+  io.store(p, acc);
+  io.store(survival, io.load(survival) * (F(1.0f) - acc));
+}
+
+template <class A>
+void simd_mixture_risk(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
+                       const float* es, int n, const float* ax, const float* ay, const float* ac,
+                       const float* as, const float* w, int hyps, float* p, float* survival) {
+  constexpr int kW = kLanes<A>;
+  int i = 0;
+  for (; i + kW <= n; i += kW) {
+    risk_batch<A>(g, ex + i, ey + i, ec + i, es + i, ax, ay, ac, as, w, hyps, p + i, survival + i,
+                  FullIo<A>{});
+  }
+  if (i < n) {
+    risk_batch<A>(g, ex + i, ey + i, ec + i, es + i, ax, ay, ac, as, w, hyps, p + i, survival + i,
+                  TailIo<A>{n - i});
+  }
+}
+
+}  // namespace aimppi::kernels::detail

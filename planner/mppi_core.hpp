@@ -1,0 +1,94 @@
+// The sampling core of one MPPI planning cycle, split into stages that the
+// flow graph (graph/) schedules:
+//
+//   prepare(scene)   serial: validate the scene, build the reference path,
+//                    fix the ego-centred frame.
+//   run_chunk(c)     parallel over chunks of samples: Philox noise, perturb
+//                    the warm start, clamp, roll out, path-tracking cost.
+//   finalize(plan)   serial: importance weights, weighted update, the plan's
+//                    trajectory and cost breakdown, shifted warm start.
+//
+// Every buffer is sized in setup(); the stages allocate nothing. Chunks write
+// disjoint sample ranges and every reduction runs serially in a fixed order,
+// so results do not depend on which thread ran which chunk.
+#pragma once
+
+#include <cstdint>
+
+#include "aimppi/options.hpp"
+#include "aimppi/plan.hpp"
+#include "aimppi/types.hpp"
+#include "kernels/kernels.hpp"
+#include "planner/aligned.hpp"
+#include "planner/route.hpp"
+
+namespace aimppi::detail {
+
+class MppiCore {
+ public:
+  // options must be valid (checked by the caller).
+  void setup(const PlannerOptions& options, const kernels::KernelTable& kernels);
+
+  int chunk_count() const { return chunks_; }
+  const kernels::KernelTable& kernels() const { return *kernels_; }
+
+  Status prepare(const Scene& scene);
+  void run_chunk(int chunk);
+  void finalize(Plan& plan);
+
+  // Forgets the warm start and the last applied control.
+  void reset();
+  std::uint64_t cycle() const { return cycle_; }
+
+  // Replaces the warm start (steps values each).
+  void set_warm_start(const float* accel, const float* steering_rate);
+
+  // Read access to the last cycle, for tests and diagnostics.
+  float warm_start_accel(int k) const { return nominal_accel_[k]; }
+  float warm_start_steering_rate(int k) const { return nominal_steer_[k]; }
+  float sample_accel(int k, int i) const {
+    return accel_[static_cast<std::size_t>(k) * stride_ + i];
+  }
+  float sample_steering_rate(int k, int i) const {
+    return steer_[static_cast<std::size_t>(k) * stride_ + i];
+  }
+  float sample_cost(int i) const { return total_[i]; }
+  float sample_weight(int i) const { return weights_[i]; }
+  int samples() const { return samples_; }
+  int steps() const { return steps_; }
+
+ private:
+  float* row(AlignedVector<float>& v, int k) {
+    return v.data() + static_cast<std::size_t>(k) * stride_;
+  }
+  kernels::TrackingParams tracking_params() const;
+  kernels::WeightsSummary compute_weights();
+
+  PlannerOptions opt_;
+  const kernels::KernelTable* kernels_ = nullptr;
+  kernels::BicycleParams bike_;
+  int samples_ = 0, steps_ = 0, stride_ = 0, chunk_ = 0, chunks_ = 0;
+
+  // Warm start (nominal control sequence) and last applied control.
+  AlignedVector<float> nominal_accel_, nominal_steer_;
+  float prev_accel_ = 0.0f, prev_steer_ = 0.0f;
+  std::uint64_t cycle_ = 0;
+  double temperature_ = 1.0;  // beta used by the last update
+
+  // Per-cycle inputs in the ego-centred frame.
+  EgoState ego_;
+  float init_[5] = {};
+  float target_speed_ = 0.0f;
+  RoutePath path_;
+
+  // Sample buffers, rows layout [k * stride + i].
+  AlignedVector<float> accel_, steer_;                       // T rows: perturbed, then effective
+  AlignedVector<float> x_, y_, heading_, speed_, steering_;  // T + 1 rows
+  AlignedVector<float> tracking_, speed_cost_, effort_, terminal_, total_, weights_, scratch_;
+
+  // One-sample buffers to evaluate the chosen sequence with the same kernels.
+  AlignedVector<float> best_accel_, best_steer_;
+  AlignedVector<float> bx_, by_, bh_, bv_, bd_;
+};
+
+}  // namespace aimppi::detail

@@ -1,0 +1,289 @@
+// The episode runner: synchronous 0.1 s steps. At step k every participant
+// decides from the state at k (agents see the ego delayed by their reaction
+// time), then all move to k+1.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "aimppi/sim/episode.hpp"
+
+namespace aimppi::sim {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDt = 0.1;
+
+AgentPose agent_pose(const SimLane& lane, const AgentState& st) {
+  const Point2 p = lane.center.point_at(st.s);
+  return AgentPose{p.x, p.y, lane.center.heading_at(st.s), st.v};
+}
+
+}  // namespace
+
+std::string_view to_string(Termination t) {
+  switch (t) {
+    case Termination::kTaskDone:
+      return "task_done";
+    case Termination::kCollision:
+      return "collision";
+    case Termination::kTimeLimit:
+      return "time_limit";
+  }
+  return "unknown";
+}
+
+Status RunOptions::validate() const {
+  if (!(post_task_time >= 0.0 && post_task_time <= 10.0))
+    return Status::format(StatusCode::kInvalidOption, "run.post_task_time = %g: must be in [0, 10]",
+                          post_task_time);
+  if (!(history_time >= 0.0 && history_time <= 10.0))
+    return Status::format(StatusCode::kInvalidOption, "run.history_time = %g: must be in [0, 10]",
+                          history_time);
+  if (!(merge_hold_time >= 0.0 && merge_hold_time <= 5.0))
+    return Status::format(StatusCode::kInvalidOption, "run.merge_hold_time = %g: must be in [0, 5]",
+                          merge_hold_time);
+  return Status::ok();
+}
+
+Box ego_box(const VehicleParams& vp, const EgoState& s) {
+  const double off = vp.center_offset();
+  return Box{s.x + off * std::cos(s.heading), s.y + off * std::sin(s.heading), s.heading, vp.length,
+             vp.width};
+}
+
+bool in_target_lane(const Scenario& sc, const EgoState& s) {
+  const Box b = ego_box(sc.vehicle, s);
+  const Frenet f = sc.ego_route.project({b.x, b.y});
+  return f.s >= sc.merge_s && std::abs(f.d) < 0.5 &&
+         std::abs(wrap_angle(s.heading - f.heading)) < 5.0 * kPi / 180.0;
+}
+
+bool turn_cleared(const Scenario& sc, const EgoState& s) {
+  const Box b = ego_box(sc.vehicle, s);
+  return sc.ego_route.project({b.x, b.y}).s >= sc.clear_s;
+}
+
+bool conflict_cleared(const Scenario& sc, const EgoState& s) {
+  const Box b = ego_box(sc.vehicle, s);
+  switch (sc.config.kind) {
+    case ScenarioKind::kAdjacentMerge: {
+      const SimLane* start = sc.road.find(sc.ego_start_lane);
+      return start != nullptr && !start->box_intrudes(b, 0.0);
+    }
+    case ScenarioKind::kOnrampMerge:
+      return sc.ego_route.project({b.x, b.y}).s > sc.conflict_s + 0.5 * sc.vehicle.length;
+    case ScenarioKind::kLeftTurn:
+      return sc.ego_route.project({b.x, b.y}).s >= sc.clear_s;
+  }
+  return false;
+}
+
+Status run_episode(const Scenario& sc, EgoController& controller, const RunOptions& options,
+                   std::uint64_t seed, EpisodeLog* out) {
+  if (Status s = options.validate(); !s) return s;
+  const Map map = sc.road.to_map();
+  const EgoTask task = make_ego_task(sc, &sc.road, &map);
+  if (Status s = controller.reset(task, seed); !s) {
+    return Status::format(s.code(), "controller '%s': %s", controller.name().c_str(),
+                          std::string(s.message()).c_str());
+  }
+  const int n = static_cast<int>(sc.agents.size());
+  std::vector<const SimLane*> lanes(n);
+  for (int i = 0; i < n; ++i) {
+    lanes[i] = sc.road.find(sc.agents[i].lane_id);
+    if (lanes[i] == nullptr) {
+      return Status::format(StatusCode::kInvalidInput, "scenario: agent %d: lane %d does not exist",
+                            sc.agents[i].id, sc.agents[i].lane_id);
+    }
+  }
+
+  EpisodeLog log;
+  log.config = sc.config;
+  log.policy = controller.name();
+  log.policy_json = controller.describe_json();
+  log.policy_independent = controller.agent_independent();
+  log.dt = kDt;
+  log.num_agents = n;
+  for (const auto& a : sc.agents) {
+    log.agent_ids.push_back(a.id);
+    log.agent_params.push_back(a.params);
+  }
+  log.report_channels = controller.report_channels();
+  log.plan_points = controller.plan_points();
+  const std::size_t channels = log.report_channels.size();
+  const std::size_t plan_points = static_cast<std::size_t>(std::max(log.plan_points, 0));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  std::vector<AgentState> agents(n);
+  for (int i = 0; i < n; ++i) agents[i] = AgentState{sc.agents[i].s0, sc.agents[i].v0, 0.0};
+  EgoState ego = sc.ego_start;
+
+  const int max_steps = static_cast<int>(std::llround(sc.config.time_limit / kDt));
+  const int hold_steps = static_cast<int>(std::llround(options.merge_hold_time / kDt));
+  const int post_steps = static_cast<int>(std::llround(options.post_task_time / kDt));
+  const int history = static_cast<int>(std::llround(options.history_time / kDt)) + 1;
+
+  std::vector<AgentTrack> tracks(n);
+  for (int i = 0; i < n; ++i) {
+    tracks[i].id = sc.agents[i].id;
+    tracks[i].length = sc.agents[i].params.length;
+    tracks[i].width = sc.agents[i].params.width;
+  }
+  std::vector<VehicleSnapshot> vehicles;
+  std::vector<AgentDecision> decisions(n);
+  int in_lane_run = 0;
+  int done_detected = -1;
+
+  for (int k = 0;; ++k) {
+    // Record the state at k.
+    log.time.push_back(k * kDt);
+    log.ego.push_back(ego);
+    for (int i = 0; i < n; ++i) log.agents.push_back(agent_pose(*lanes[i], agents[i]));
+    log.num_steps = k + 1;
+
+    // Collision at k?
+    const Box eb = ego_box(sc.vehicle, ego);
+    for (int i = 0; i < n && log.collision_step < 0; ++i) {
+      const AgentPose& p = log.agent(k, i);
+      if (boxes_overlap(eb, Box{p.x, p.y, p.heading, sc.agents[i].params.length,
+                                sc.agents[i].params.width})) {
+        log.collision_step = k;
+        log.collision_with = sc.agents[i].id;
+      }
+    }
+    for (std::size_t b = 0; b < sc.barriers.size() && log.collision_step < 0; ++b) {
+      if (boxes_overlap(eb, sc.barriers[b])) {
+        log.collision_step = k;
+        log.collision_with = kBarrierId0 - static_cast<std::int32_t>(b);
+      }
+    }
+    // Task done at k?
+    if (log.task_step < 0) {
+      if (sc.task == TaskKind::kTurn) {
+        if (turn_cleared(sc, ego)) log.task_step = k, done_detected = k;
+      } else {
+        in_lane_run = in_target_lane(sc, ego) ? in_lane_run + 1 : 0;
+        if (in_lane_run > hold_steps) {
+          log.task_step = k - hold_steps;
+          done_detected = k;
+        }
+      }
+    }
+    const bool stop_collision = log.collision_step >= 0;
+    const bool stop_done = done_detected >= 0 && k >= done_detected + post_steps;
+    const bool stop_time = k >= max_steps;
+    if (stop_collision || stop_done || stop_time) {
+      log.termination = stop_collision ? Termination::kCollision
+                        : stop_done    ? Termination::kTaskDone
+                                       : Termination::kTimeLimit;
+      log.control.push_back(Control{});
+      log.reports.insert(log.reports.end(), channels, nan);
+      log.plans.insert(log.plans.end(), plan_points, Point2{nan, nan});
+      for (int i = 0; i < n; ++i)
+        log.agent_mode.push_back(static_cast<std::uint8_t>(agents[i].mode));
+      break;
+    }
+
+    // Observation: tracks of the last `history` steps, back-extrapolated at
+    // constant velocity before t = 0.
+    for (int i = 0; i < n; ++i) {
+      auto& h = tracks[i].history;
+      h.clear();
+      for (int j = history - 1; j >= 0; --j) {
+        const int step = k - j;
+        if (step >= 0) {
+          h.push_back(log.agent(step, i));
+        } else {
+          AgentPose p = log.agent(0, i);
+          const double back = step * kDt;  // negative time
+          p.x += p.speed * std::cos(p.heading) * back;
+          p.y += p.speed * std::sin(p.heading) * back;
+          h.push_back(p);
+        }
+      }
+    }
+    Observation obs;
+    obs.step = k;
+    obs.time = k * kDt;
+    obs.ego = ego;
+    obs.agents = &tracks;
+    Control u;
+    ControllerReport report;
+    if (Status s = controller.act(obs, &u, &report); !s) {
+      return Status::format(s.code(), "controller '%s' at t = %.1f s: %s",
+                            controller.name().c_str(), obs.time, std::string(s.message()).c_str());
+    }
+    if (!std::isfinite(u.accel) || !std::isfinite(u.steering_rate)) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "controller '%s' at t = %.1f s: non-finite control (%g, %g)",
+                            controller.name().c_str(), obs.time, u.accel, u.steering_rate);
+    }
+    if (report.values.size() != channels) {
+      return Status::format(StatusCode::kInternal,
+                            "controller '%s': reported %zu values for %zu channels",
+                            controller.name().c_str(), report.values.size(), channels);
+    }
+    log.reports.insert(log.reports.end(), report.values.begin(), report.values.end());
+    for (std::size_t p = 0; p < plan_points; ++p) {
+      log.plans.push_back(p < report.plan.size() ? report.plan[p] : Point2{nan, nan});
+    }
+
+    // Agents decide from the state at k.
+    vehicles.clear();
+    vehicles.push_back({0, eb, ego.speed});
+    for (int i = 0; i < n; ++i) {
+      const AgentPose& p = log.agent(k, i);
+      vehicles.push_back(
+          {sc.agents[i].id,
+           Box{p.x, p.y, p.heading, sc.agents[i].params.length, sc.agents[i].params.width},
+           p.speed});
+    }
+    for (std::size_t b = 0; b < sc.barriers.size(); ++b) {
+      vehicles.push_back({kBarrierId0 - static_cast<std::int32_t>(b), sc.barriers[b], 0.0});
+    }
+    for (int i = 0; i < n; ++i) {
+      const AgentParams& ap = sc.agents[i].params;
+      const int delay = static_cast<int>(std::llround(ap.reaction_time / kDt));
+      const EgoState& seen = log.ego[static_cast<std::size_t>(std::max(k - delay, 0))];
+      const EgoState& before = log.ego[static_cast<std::size_t>(std::max(k - delay - 3, 0))];
+      EgoView view;
+      view.box = ego_box(sc.vehicle, seen);
+      view.box_before = ego_box(sc.vehicle, before);
+      view.speed = seen.speed;
+      view.route_s = sc.ego_route.project({view.box.x, view.box.y}).s;
+      view.cleared = conflict_cleared(sc, seen);
+      decisions[i] = decide_agent(*lanes[i], ap, agents[i], sc.config.model, vehicles,
+                                  sc.agents[i].id, 0, &view, sc.agents[i].conflict);
+      log.agent_mode.push_back(static_cast<std::uint8_t>(decisions[i].mode));
+    }
+
+    // Everyone moves to k+1.
+    Control applied;
+    ego = step_bicycle(sc.vehicle, ego, u, kDt, &applied);
+    if (!is_finite(ego)) {
+      return Status::format(StatusCode::kInternal, "ego state became non-finite at t = %.1f s",
+                            (k + 1) * kDt);
+    }
+    log.control.push_back(applied);
+    for (int i = 0; i < n; ++i) {
+      AgentState& st = agents[i];
+      const double a = decisions[i].accel;
+      const double v1 = st.v + a * kDt;
+      if (v1 < 0.0) {
+        st.s += a < 0.0 ? st.v * st.v / (-2.0 * a) : 0.0;  // stops within the step
+        st.a = -st.v / kDt;
+        st.v = 0.0;
+      } else {
+        st.s += 0.5 * (st.v + v1) * kDt;
+        st.a = a;
+        st.v = v1;
+      }
+      st.mode = decisions[i].mode;
+    }
+  }
+  *out = std::move(log);
+  return Status::ok();
+}
+
+}  // namespace aimppi::sim

@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""Checks of the aimppi command line (standard library only).
+
+usage: check_cli.py AIMPPI_EXECUTABLE WORK_DIR
+"""
+import json
+import os
+import subprocess
+import sys
+import unittest
+
+EXE = None
+WORK = None
+
+
+def run(*args):
+    return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=240)
+
+
+class Cli(unittest.TestCase):
+    def test_help(self):
+        r = run("--help")
+        self.assertEqual(r.returncode, 0)
+        for cmd in ("run", "gen-data", "bench"):
+            self.assertIn(cmd, r.stdout)
+
+    def test_run_json(self):
+        r = run("run", "--duration", "6", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        j = json.loads(r.stdout)
+        self.assertEqual(j["scenario"], "path-tracking")
+        self.assertEqual(j["fallback_cycles"], 0)
+        self.assertGreaterEqual(j["converged_within_0_2m_at_s"], 0.0)
+        self.assertLessEqual(j["converged_within_0_2m_at_s"], 5.0)
+
+    def test_run_plot(self):
+        png = os.path.join(WORK, "run.png")
+        if os.path.exists(png):
+            os.remove(png)
+        r = run("run", "--duration", "3", "--plot", png)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+    def test_bench_json(self):
+        r = run("bench", "--samples", "256", "--cycles", "5", "--warmup", "1", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        j = json.loads(r.stdout)
+        for key in ("median_ms", "p99_ms", "rollout_steps_per_s"):
+            self.assertGreater(j[key], 0.0)
+        self.assertLessEqual(j["median_ms"], j["p99_ms"])
+
+    def test_errors_name_the_argument(self):
+        cases = [
+            (["run", "--samples", "0"], "--samples"),
+            (["run", "--bogus", "1"], "--bogus"),
+            (["run", "--duration", "abc"], "--duration"),
+            (["bench", "--workload", "nope"], "--workload"),
+            (["frobnicate"], "frobnicate"),
+        ]
+        for args, needle in cases:
+            r = run(*args)
+            self.assertNotEqual(r.returncode, 0, args)
+            self.assertIn(needle, r.stderr, args)
+            self.assertEqual(r.stdout.strip(), "", args)
+
+
+if __name__ == "__main__":
+    EXE, WORK = sys.argv[1], sys.argv[2]
+    unittest.main(argv=[sys.argv[0], "-v"])

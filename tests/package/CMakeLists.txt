@@ -1,0 +1,24 @@
+# Installs aimppi into a scratch prefix and builds examples/consumer against
+# the installed package with find_package(aimppi), then runs it.
+if(AIMPPI_INSTALL)
+  set(_prefix ${CMAKE_CURRENT_BINARY_DIR}/prefix)
+  set(_consumer ${CMAKE_CURRENT_BINARY_DIR}/consumer)
+  add_test(NAME package_install
+           COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${_prefix})
+  add_test(NAME package_consumer_configure
+           COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR}/examples/consumer -B ${_consumer}
+                   -G ${CMAKE_GENERATOR} -DCMAKE_PREFIX_PATH=${_prefix}
+                   -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+                   -DCMAKE_CXX_FLAGS=${CMAKE_CXX_FLAGS}
+                   -DCMAKE_EXE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS})
+  add_test(NAME package_consumer_build COMMAND ${CMAKE_COMMAND} --build ${_consumer})
+  add_test(NAME package_consumer_run COMMAND ${_consumer}/consumer)
+  set_tests_properties(package_install PROPERTIES FIXTURES_SETUP aimppi_installed)
+  set_tests_properties(package_consumer_configure PROPERTIES FIXTURES_REQUIRED aimppi_installed
+                       FIXTURES_SETUP aimppi_consumer_configured)
+  set_tests_properties(package_consumer_build PROPERTIES FIXTURES_REQUIRED aimppi_consumer_configured
+                       FIXTURES_SETUP aimppi_consumer_built)
+  set_tests_properties(package_consumer_run PROPERTIES FIXTURES_REQUIRED aimppi_consumer_built)
+  set_tests_properties(package_install package_consumer_configure package_consumer_build
+                       package_consumer_run PROPERTIES LABELS package RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,122 @@
+// Zero heap allocations per planning cycle after setup. This executable
+// interposes the C allocation functions (glibc exposes the real ones as
+// __libc_*), so every allocation of the process is counted: operator new,
+// the standard library and oneTBB's own allocations alike.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+#include "aimppi/aimppi.hpp"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define AIMPPI_COUNTING 0
+#else
+#define AIMPPI_COUNTING 1
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+inline void count() {
+  if (g_counting.load(std::memory_order_relaxed)) {
+    g_allocations.fetch_add(1);
+    // Debugging aid: AIMPPI_TRAP_ALLOC=1 under gdb stops at the allocation.
+    if (std::getenv("AIMPPI_TRAP_ALLOC") != nullptr) __builtin_trap();
+  }
+}
+}  // namespace
+
+#if AIMPPI_COUNTING
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void __libc_free(void*);
+
+void* malloc(size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+void* calloc(size_t a, size_t b) {
+  count();
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+void free(void* p) {
+  __libc_free(p);
+}
+void* memalign(size_t a, size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+void* aligned_alloc(size_t a, size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, size_t a, size_t n) {
+  count();
+  *out = __libc_memalign(a, n);
+  return *out ? 0 : ENOMEM;
+}
+}
+#endif
+
+namespace aimppi {
+namespace {
+
+TEST(Allocations, NoneDuringPlanningCycles) {
+#if !AIMPPI_COUNTING
+  GTEST_SKIP() << "allocation counting is off under sanitizers";
+#else
+  for (int threads : {1, 2}) {
+    PlannerOptions o;
+    o.execution.threads = threads;
+    Planner planner(o);
+    ASSERT_TRUE(planner.setup_status().is_ok());
+    Scene s;
+    for (int i = 0; i <= 300; ++i) s.route.path.push_back({i * 1.0, 2.0 * std::sin(i / 20.0)});
+    s.ego = {0.0, 1.0, 0.0, 7.0, 0.0};
+    // Warm-up cycles: the worker threads start and their task pools fill.
+    for (int c = 0; c < 5; ++c) {
+      s.ego = step_bicycle(o.vehicle, s.ego, planner.plan(s).controls[0], 0.1);
+    }
+    Scene bad = s;  // copied before counting: the copy allocates
+    bad.ego.x = NAN;
+    g_allocations = 0;
+    g_counting = true;
+    for (int c = 0; c < 50; ++c) {
+      const Plan& p = planner.plan(s);
+      s.ego = step_bicycle(o.vehicle, s.ego, p.controls[0], 0.1);
+    }
+    // A failing cycle (fallback) must not allocate either.
+    const Plan& fb = planner.plan(bad);
+    g_counting = false;
+    EXPECT_TRUE(fb.fallback);
+    EXPECT_EQ(g_allocations.load(), 0) << "threads = " << threads;
+  }
+#endif
+}
+
+TEST(Allocations, CounterSeesAllocations) {
+#if !AIMPPI_COUNTING
+  GTEST_SKIP() << "allocation counting is off under sanitizers";
+#else
+  // The counter itself works: a vector growth is seen.
+  g_allocations = 0;
+  g_counting = true;
+  std::vector<int>* v = new std::vector<int>(100);
+  g_counting = false;
+  delete v;
+  EXPECT_GE(g_allocations.load(), 2);
+#endif
+}
+
+}  // namespace
+}  // namespace aimppi
