@@ -1,7 +1,8 @@
-// `aimppi bench`: times planning cycles on a fixed workload and reports the
-// median and 99th percentile in milliseconds. Workload "tracking" is the MPPI
-// core with path-tracking costs (the interaction-aware workloads W-ref and
-// W-large need the predictor and arrive with it).
+// `aimppi bench`: times planning cycles on a workload of DESIGN.md §6 and
+// reports the median and 99th percentile in milliseconds, the time per
+// stage, the predictor's counted FLOPs, the achieved rate and, measured in
+// the same run, the machine's float matrix-product rate (Eigen GEMM).
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +13,8 @@
 
 #include "aimppi/aimppi.hpp"
 #include "commands.hpp"
+#include "planner_args.hpp"
+#include "workloads.hpp"
 
 namespace aimppi::cli {
 
@@ -23,63 +26,94 @@ double quantile(std::vector<double> v, double q) {
   return v[i];
 }
 
-Scene tracking_scene() {
-  Scene s;
-  for (int i = 0; i <= 200; ++i) {
-    const double x = i * 1.0;
-    s.route.path.push_back({x, 3.0 * std::sin(x / 15.0)});
+// Single-thread float GEMM rate (GFLOP/s) of Eigen at a size like the
+// predictor's batched products (rows = rollouts x agents), best of 5.
+double gemm_gflops() {
+  const int n = 1152, k = 64, m = 64;
+  Eigen::MatrixXf a = Eigen::MatrixXf::Random(n, k), b = Eigen::MatrixXf::Random(k, m);
+  Eigen::MatrixXf c(n, m);
+  double best = 0.0;
+  for (int rep = 0; rep < 5; ++rep) {
+    const int iters = 200;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < iters; ++i) c.noalias() = a * b;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    best = std::max(best, 2.0 * n * k * m * iters / s / 1e9);
   }
-  s.route.target_speed = 10.0;
-  s.ego = {0.0, 1.5, 0.1, 8.0, 0.0};
-  return s;
+  volatile float sink = c(0, 0);
+  (void)sink;
+  return best;
 }
 
 }  // namespace
 
 int bench(const Args& args) {
-  args.reject_unknown({"workload", "samples", "steps", "threads", "cycles", "json", "warmup"});
-  const std::string workload = args.get_string("workload", "tracking");
-  if (workload == "W-ref" || workload == "W-large") {
-    throw UsageError{"--workload " + workload +
-                     ": needs the interaction-aware planner, not built yet (use tracking)"};
+  args.reject_unknown(
+      {"workload", "samples", "steps", "threads", "cycles", "json", "warmup", "model", "method"});
+  const std::string name = args.get_string("workload", "tracking");
+  Workload w;
+  if (!make_workload(name, args.get_string("model", default_model_path()), &w)) {
+    throw UsageError{"--workload " + name + ": unknown (known: tracking, W-ref, W-large)"};
   }
-  if (workload != "tracking") {
-    throw UsageError{"--workload " + workload + ": unknown (known: tracking)"};
+  PlannerOptions& opt = w.options;
+  if (args.has("method")) {
+    const std::string m = args.get_string("method", "ours");
+    if (!parse_method(m, &opt.method)) throw UsageError{"--method = '" + m + "': unknown"};
   }
-  PlannerOptions opt;
-  opt.mppi.samples = static_cast<int>(args.get_int("samples", 4096, 1, 65536));
+  opt.mppi.samples = static_cast<int>(args.get_int("samples", opt.mppi.samples, 1, 65536));
   opt.mppi.steps = static_cast<int>(args.get_int("steps", 40, 1, 400));
   opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
-  const int cycles = static_cast<int>(args.get_int("cycles", 200, 1, 1000000));
-  const int warmup = static_cast<int>(args.get_int("warmup", 10, 0, 1000000));
+  const int cycles = static_cast<int>(args.get_int("cycles", 100, 1, 1000000));
+  const int warmup = static_cast<int>(args.get_int("warmup", 5, 0, 1000000));
   const int threads = opt.execution.threads > 0
                           ? opt.execution.threads
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
   Planner planner(opt);
-  if (!planner.setup_status()) throw UsageError{std::string(planner.setup_status().message())};
-  Scene scene = tracking_scene();
-  std::vector<double> ms;
+  if (!planner.setup_status()) {
+    std::cerr << "aimppi bench: " << planner.setup_status().message() << "\n";
+    return 1;
+  }
+  std::vector<double> ms, stage[6], flops;
   ms.reserve(cycles);
   for (int c = 0; c < warmup + cycles; ++c) {
     const auto t0 = std::chrono::steady_clock::now();
-    const Plan& plan = planner.plan(scene);
+    const Plan& plan = planner.plan(w.scene);
     const auto t1 = std::chrono::steady_clock::now();
     if (plan.fallback) {
       std::cerr << "aimppi bench: planner fell back: " << plan.status.message() << "\n";
       return 1;
     }
-    if (c >= warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    // Closed loop on the plan so that the warm start evolves as in use.
-    scene.ego = step_bicycle(opt.vehicle, scene.ego, plan.controls[0], opt.mppi.dt);
-    if (scene.ego.x > 150.0) scene = tracking_scene();
+    if (c >= warmup) {
+      ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      const auto& t = plan.diagnostics.times;
+      const double v[6] = {t.prepare_ms, t.rollout_ms, t.cluster_ms,
+                           t.predict_ms, t.risk_ms,    t.update_ms};
+      for (int i = 0; i < 6; ++i) stage[i].push_back(v[i]);
+      flops.push_back(plan.diagnostics.counted_flops);
+    }
+    // Closed loop on the plan so that the warm start evolves as in use;
+    // start again before the road ends.
+    advance_workload(w, plan.controls[0]);
+    if (w.scene.ego.x > 150.0) {
+      const std::string model = opt.prediction.model_path;
+      Workload again;
+      make_workload(name, model, &again);
+      w.map = std::move(again.map);
+      w.scene = std::move(again.scene);
+    }
   }
+  const double gemm = opt.method == Method::kTrackingOnly ? 0.0 : gemm_gflops();
   const double median = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
   const double steps = static_cast<double>(opt.mppi.samples) * opt.mppi.steps;
   const double rate = steps / (median * 1e-3);
+  const char* names[6] = {"prepare", "rollout", "cluster", "predict", "risk", "update"};
+  const double flop = quantile(flops, 0.5);
+  const double predict_ms = quantile(stage[3], 0.5);
 
   nlohmann::json j;
-  j["workload"] = workload;
+  j["workload"] = name;
+  j["method"] = std::string(to_string(opt.method));
   j["samples"] = opt.mppi.samples;
   j["steps"] = opt.mppi.steps;
   j["threads"] = threads;
@@ -90,10 +124,31 @@ int bench(const Args& args) {
   j["rollout_steps_per_s"] = rate;
   j["rollout_steps_per_s_per_core"] = rate / threads;
   std::ostringstream t;
-  t << "workload " << workload << ": " << opt.mppi.samples << " samples x " << opt.mppi.steps
-    << " steps, " << threads << " thread(s), kernels " << planner.kernel_isa() << "\n"
-    << "  cycle median " << median << " ms, p99 " << p99 << " ms over " << cycles << " cycles\n"
-    << "  " << rate / 1e6 << " M rollout-steps/s (" << rate / threads / 1e6 << " M per core)\n";
+  t << "workload " << name << " (" << to_string(opt.method) << "): " << opt.mppi.samples
+    << " samples x " << opt.mppi.steps << " steps, " << threads << " thread(s), kernels "
+    << planner.kernel_isa() << "\n"
+    << "  cycle median " << median << " ms, p99 " << p99 << " ms over " << cycles << " cycles\n";
+  if (opt.method == Method::kTrackingOnly) {
+    t << "  " << rate / 1e6 << " M rollout-steps/s (" << rate / threads / 1e6 << " M per core)\n";
+  } else {
+    nlohmann::json st;
+    t << "  stage medians [ms]:";
+    for (int i = 0; i < 6; ++i) {
+      st[names[i]] = quantile(stage[i], 0.5);
+      t << " " << names[i] << " " << quantile(stage[i], 0.5);
+    }
+    t << "\n";
+    j["stage_median_ms"] = st;
+    j["clusters"] = opt.prediction.clusters;
+    j["rollouts"] = opt.prediction.rollouts;
+    j["agents"] = static_cast<int>(w.scene.agents.size());
+    j["predictor_flops"] = flop;
+    j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
+    j["gemm_gflops_per_s_one_core"] = gemm;
+    t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
+      << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
+      << threads << " thread(s); Eigen GEMM on one core: " << gemm << " GFLOP/s\n";
+  }
   emit(args, j, t.str());
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "aimppi/sim/metrics.hpp"
 #include "aimppi/sim/planner_controller.hpp"
 #include "commands.hpp"
+#include "planner_args.hpp"
 
 namespace aimppi::cli {
 
@@ -52,7 +53,10 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
                     the family's defaults
   --log FILE        write the episode log (.npz, numpy.load reads it)
   --plot FILE       render the episode to a PNG (python/aimppi_tools)
-  --samples N       planner samples (default 1024), --threads T its threads
+  --method NAME     planner method: ours (default), b1, b2, b3, b4, tracking
+  --model FILE      predictor weights (default: models/garpm.safetensors)
+  --samples M --clusters C --rollouts B --threads T --budget-ms X
+                    planner sizes (defaults 1024, 8, 16, all cores, no budget)
   --json            one JSON object on standard output
 )";
 
@@ -63,8 +67,10 @@ int run_scenario(const Args& args) {
     std::cout << kRunScenarioHelp;
     return 0;
   }
-  args.reject_unknown({"scenario", "policy", "seed", "coop", "plot", "log", "config", "json",
-                       "samples", "threads", "quiet", "help"});
+  std::vector<std::string> known = {"scenario", "policy", "seed", "coop",  "plot",
+                                    "log",      "config", "json", "quiet", "help"};
+  known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
+  args.reject_unknown(known);
   const std::string name = args.get_string("scenario", "");
   const auto kind = sim::parse_scenario_kind(name);
   if (!kind) {
@@ -101,10 +107,7 @@ int run_scenario(const Args& args) {
   if (policy_kind) {
     controller = sim::make_policy(*policy_kind, sim::default_policy_options(*policy_kind));
   } else {
-    PlannerOptions opt;
-    opt.mppi.samples = static_cast<int>(args.get_int("samples", opt.mppi.samples, 1, 65536));
-    opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
-    controller = std::make_unique<sim::PlannerController>(opt);
+    controller = std::make_unique<sim::PlannerController>(planner_options(args));
   }
 
   sim::EpisodeLog log;

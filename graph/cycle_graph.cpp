@@ -1,5 +1,8 @@
 #include "graph/cycle_graph.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace aimppi::detail {
 
 namespace {
@@ -7,22 +10,74 @@ double ms_between(std::chrono::steady_clock::time_point a,
                   std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
+std::int64_t ticks(std::chrono::steady_clock::time_point t) {
+  return t.time_since_epoch().count();
+}
 }  // namespace
 
-CycleGraph::CycleGraph(MppiCore& core, int threads) : core_(core), arena_(threads) {
+void CycleGraph::Span::reset() {
+  first = INT64_MAX;
+  last = INT64_MIN;
+}
+
+void CycleGraph::Span::record(Clock::time_point a, Clock::time_point b) {
+  std::int64_t v = first.load();
+  while (ticks(a) < v && !first.compare_exchange_weak(v, ticks(a))) {
+  }
+  v = last.load();
+  while (ticks(b) > v && !last.compare_exchange_weak(v, ticks(b))) {
+  }
+}
+
+double CycleGraph::Span::ms() const {
+  if (first.load() == INT64_MAX) return 0.0;
+  return std::chrono::duration<double, std::milli>(Clock::duration(last.load() - first.load()))
+      .count();
+}
+
+CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int threads)
+    : core_(core), options_(options), threads_(threads), arena_(threads) {
+  InteractionStage* ia = core_.interaction();
   // The graph attaches to the arena it is constructed in.
   arena_.execute([&] {
+    using tbb::flow::continue_msg;
+    using tbb::flow::make_edge;
     graph_ = std::make_unique<tbb::flow::graph>();
-    start_ = std::make_unique<tbb::flow::broadcast_node<tbb::flow::continue_msg>>(*graph_);
-    finish_ = std::make_unique<Node>(*graph_, [this](const tbb::flow::continue_msg&) {
-      chunks_done_ = Clock::now();
-      core_.finalize(*plan_);
+    start_ = std::make_unique<tbb::flow::broadcast_node<continue_msg>>(*graph_);
+    finish_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) {
+      finish_start_ = Clock::now();
+      if (status_) core_.finalize(*plan_);
     });
     for (int c = 0; c < core_.chunk_count(); ++c) {
-      chunks_.push_back(std::make_unique<Node>(
-          *graph_, [this, c](const tbb::flow::continue_msg&) { core_.run_chunk(c); }));
-      tbb::flow::make_edge(*start_, *chunks_.back());
-      tbb::flow::make_edge(*chunks_.back(), *finish_);
+      chunks_.push_back(
+          std::make_unique<Node>(*graph_, [this, c](const continue_msg&) { core_.run_chunk(c); }));
+      make_edge(*start_, *chunks_.back());
+    }
+    if (ia == nullptr) {
+      for (auto& c : chunks_) make_edge(*c, *finish_);
+      return;
+    }
+    cluster_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) { on_cluster(); });
+    for (auto& c : chunks_) make_edge(*c, *cluster_);
+    for (int g = 0; g < ia->groups(); ++g) {
+      predict_.push_back(std::make_unique<Node>(*graph_, [this, g](const continue_msg&) {
+        if (!status_ || g >= core_.interaction()->active_groups()) return;
+        const auto a = Clock::now();
+        core_.predict(g);
+        predict_span_.record(a, Clock::now());
+      }));
+      make_edge(*cluster_, *predict_.back());
+    }
+    const bool shared = ia->groups() == 1;
+    for (int u = 0; u < ia->units(); ++u) {
+      risk_.push_back(std::make_unique<Node>(*graph_, [this, u](const continue_msg&) {
+        if (!status_ || core_.interaction()->unit_group(u) < 0) return;
+        const auto a = Clock::now();
+        core_.risk(u);
+        risk_span_.record(a, Clock::now());
+      }));
+      make_edge(*predict_[shared ? 0 : u], *risk_.back());
+      make_edge(*risk_.back(), *finish_);
     }
   });
 }
@@ -31,22 +86,78 @@ CycleGraph::~CycleGraph() {
   arena_.execute([&] {
     graph_->wait_for_all();
     finish_.reset();
+    cluster_.reset();
+    risk_.clear();
+    predict_.clear();
     chunks_.clear();
     start_.reset();
     graph_.reset();
   });
 }
 
-void CycleGraph::run(Plan& plan) {
+// How many clusters fit the remaining budget, from the per-cluster costs of
+// the previous cycles (all of them on the first cycle).
+int CycleGraph::affordable_clusters() const {
+  const int configured = core_.interaction()->groups();
+  if (options_.budget.cycle_ms <= 0.0 || configured <= 1 || predict_per_group_ms_ <= 0.0) {
+    return configured;
+  }
+  const double remaining =
+      options_.budget.cycle_ms - ms_between(started_, Clock::now()) - update_ms_;
+  const double per_cluster = predict_per_group_ms_ + risk_per_unit_ms_;
+  const int fit = static_cast<int>(std::floor(remaining * threads_ / per_cluster));
+  return std::clamp(fit, 1, configured);
+}
+
+void CycleGraph::on_cluster() {
+  chunks_done_ = Clock::now();
+  const int configured = core_.interaction()->groups();
+  const int active = affordable_clusters();
+  degraded_ = active < configured;
+  status_ = core_.cluster(active);
+  cluster_done_ = Clock::now();
+}
+
+Status CycleGraph::run(Plan& plan, Clock::time_point started) {
   plan_ = &plan;
-  started_ = Clock::now();
+  started_ = started;
+  status_ = Status::ok();
+  degraded_ = false;
+  predict_span_.reset();
+  risk_span_.reset();
+  const auto t0 = Clock::now();
+  chunks_done_ = cluster_done_ = t0;
   arena_.execute([&] {
     start_->try_put(tbb::flow::continue_msg());
     graph_->wait_for_all();
   });
   const auto done = Clock::now();
-  plan.diagnostics.times.rollout_ms = ms_between(started_, chunks_done_);
-  plan.diagnostics.times.update_ms = ms_between(chunks_done_, done);
+  auto& t = plan.diagnostics.times;
+  InteractionStage* ia = core_.interaction();
+  if (ia == nullptr) {
+    t.rollout_ms = ms_between(t0, finish_start_);
+  } else {
+    t.rollout_ms = ms_between(t0, chunks_done_);
+    t.cluster_ms = ms_between(chunks_done_, cluster_done_);
+    t.predict_ms = predict_span_.ms();
+    t.risk_ms = risk_span_.ms();
+    // Costs per cluster and thread, smoothed, for the next cycle's budget.
+    const int active = std::max(1, ia->active_groups());
+    const double par = std::min(threads_, active);
+    const double g_ms = t.predict_ms * par / active;
+    const double u_ms = t.risk_ms * par / std::max(1, ia->units());
+    predict_per_group_ms_ = predict_per_group_ms_ > 0 ? 0.5 * (predict_per_group_ms_ + g_ms) : g_ms;
+    risk_per_unit_ms_ = risk_per_unit_ms_ > 0 ? 0.5 * (risk_per_unit_ms_ + u_ms) : u_ms;
+  }
+  t.update_ms = ms_between(finish_start_, done);
+  update_ms_ = t.update_ms;
+  if (status_ && degraded_) {
+    plan.degraded = true;
+    plan.status = Status::format(StatusCode::kBudgetExceeded,
+                                 "budget.cycle_ms = %g: predicted %d of %d clusters",
+                                 options_.budget.cycle_ms, ia->active_groups(), ia->groups());
+  }
+  return status_;
 }
 
 }  // namespace aimppi::detail

@@ -1,23 +1,35 @@
-// The oneTBB flow graph of one planning cycle, built once at setup:
+// The oneTBB flow graph of one planning cycle, built once at setup.
 //
-//   start --+--> chunk 0 --+
-//           +--> chunk 1 --+--> finish
-//           +--> ...     --+
+// Path tracking only:
 //
-// `start` is a broadcast of continue messages; each chunk node runs
-// MppiCore::run_chunk on its own sample range; `finish` (a continue_node that
-// fires once every chunk has reported) runs MppiCore::finalize. The graph
-// lives in a task_arena owned by the planner with the configured number of
-// threads, so the planner never touches process-wide TBB settings.
+//   start --> chunk 0..N-1 --> finish
+//
+// Interaction-aware methods (streaming per cluster: the risk of one cluster
+// runs while the predictor still rolls out another):
+//
+//   start --> chunk 0..N-1 --> cluster --> predict g --> risk u --> finish
+//                                          (g = 0..G-1)  (u = 0..U-1)
+//
+// `start` broadcasts a continue message; continue_nodes fire once all their
+// predecessors have reported. chunk c runs MppiCore::run_chunk(c); cluster
+// runs k-means and the predictor's shared pass, choosing how many clusters
+// to predict within the time budget; predict g runs the predictor for
+// cluster g; risk u scores the samples of unit u against the rollouts of its
+// cluster (with one shared group, every unit follows predict 0); finish runs
+// MppiCore::finalize. The graph lives in a task_arena owned by the planner
+// with the configured number of threads, so the planner never changes
+// process-wide TBB settings.
 #pragma once
 
 #include <tbb/flow_graph.h>
 #include <tbb/task_arena.h>
 
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <vector>
 
+#include "aimppi/options.hpp"
 #include "aimppi/plan.hpp"
 #include "planner/mppi_core.hpp"
 
@@ -26,26 +38,46 @@ namespace aimppi::detail {
 class CycleGraph {
  public:
   // threads: arena concurrency (>= 1). The core must outlive the graph.
-  CycleGraph(MppiCore& core, int threads);
+  CycleGraph(MppiCore& core, const PlannerOptions& options, int threads);
   ~CycleGraph();
   CycleGraph(const CycleGraph&) = delete;
   CycleGraph& operator=(const CycleGraph&) = delete;
 
-  // Runs the chunks and the finish stage into `plan`; returns when done.
-  void run(Plan& plan);
+  // Runs the cycle into `plan`; `started` is when the cycle began (for the
+  // budget). Returns the status of the interaction stages (ok for tracking).
+  Status run(Plan& plan, std::chrono::steady_clock::time_point started);
 
  private:
   using Clock = std::chrono::steady_clock;
   using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
 
+  // Earliest start and latest end of concurrently running nodes of a stage.
+  struct Span {
+    std::atomic<std::int64_t> first{0}, last{0};
+    void reset();
+    void record(Clock::time_point a, Clock::time_point b);
+    double ms() const;
+  };
+
+  void on_cluster();
+  int affordable_clusters() const;
+
   MppiCore& core_;
+  PlannerOptions options_;
+  int threads_;
   tbb::task_arena arena_;
   std::unique_ptr<tbb::flow::graph> graph_;
   std::unique_ptr<tbb::flow::broadcast_node<tbb::flow::continue_msg>> start_;
-  std::vector<std::unique_ptr<Node>> chunks_;
-  std::unique_ptr<Node> finish_;
+  std::vector<std::unique_ptr<Node>> chunks_, predict_, risk_;
+  std::unique_ptr<Node> cluster_, finish_;
+
   Plan* plan_ = nullptr;
-  Clock::time_point started_, chunks_done_;
+  Clock::time_point started_, chunks_done_, cluster_done_, finish_start_;
+  Status status_;
+  bool degraded_ = false;
+  Span predict_span_, risk_span_;
+  // Per-cluster costs of the previous cycles (ms of one thread), for the budget.
+  double predict_per_group_ms_ = 0.0, risk_per_unit_ms_ = 0.0, update_ms_ = 0.0;
 };
 
 }  // namespace aimppi::detail

@@ -4,9 +4,11 @@
 #include <chrono>
 #include <thread>
 
+#include "engine/model_weights.hpp"
 #include "graph/cycle_graph.hpp"
 #include "kernels/kernels.hpp"
 #include "planner/fallback.hpp"
+#include "planner/interaction.hpp"
 #include "planner/mppi_core.hpp"
 
 namespace aimppi {
@@ -15,11 +17,34 @@ struct Planner::Impl {
   PlannerOptions options;
   PlannerOptions effective;  // what the fallback uses when `options` is invalid
   Status setup_status;
+  engine::Model model;
+  detail::InteractionStage interaction;
   detail::MppiCore core;
   std::unique_ptr<detail::CycleGraph> graph;
   Plan plan;
   const kernels::KernelTable* kernels = nullptr;
+
+  Status setup(int threads);
 };
+
+Status Planner::Impl::setup(int threads) {
+  detail::InteractionStage* ia = nullptr;
+  if (options.method != Method::kTrackingOnly) {
+    if (Status s = engine::Model::load(options.prediction.model_path, &model); !s) return s;
+    if (Status s = interaction.setup(options, model, *kernels,
+                                     detail::round_up16(options.mppi.samples), threads);
+        !s) {
+      return s;
+    }
+    ia = &interaction;
+    const int steps = options.mppi.steps;
+    plan.diagnostics.intents.assign(options.prediction.max_agents, AgentIntent{});
+    plan.diagnostics.collision_profile.assign(steps, 0.0);
+  }
+  core.setup(options, *kernels, ia);
+  graph = std::make_unique<detail::CycleGraph>(core, options, threads);
+  return Status::ok();
+}
 
 Planner::Planner(const PlannerOptions& options) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
@@ -38,11 +63,10 @@ Planner::Planner(const PlannerOptions& options) : impl_(std::make_unique<Impl>()
   m.plan.controls.assign(steps, Control{});
   m.plan.trajectory.assign(steps + 1, EgoState{});
   if (!m.setup_status) return;
-
-  m.core.setup(options, *m.kernels);
   int threads = options.execution.threads;
   if (threads <= 0) threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  m.graph = std::make_unique<detail::CycleGraph>(m.core, threads);
+  m.setup_status = m.setup(threads);
+  if (!m.setup_status) m.graph.reset();
 }
 
 Planner::~Planner() = default;
@@ -67,19 +91,19 @@ const Plan& Planner::plan(const Scene& scene) {
   const auto t0 = Clock::now();
   auto& times = m.plan.diagnostics.times;
   times = {};
+  m.plan.diagnostics.intent_count = 0;
+  m.plan.degraded = false;
   if (!m.setup_status) {
     detail::make_fallback_plan(m.effective.vehicle, m.effective.fallback, m.effective.mppi.dt,
                                scene.ego, m.setup_status, m.plan);
     return m.plan;
   }
   Status s = m.core.prepare(scene);
-  const auto t1 = Clock::now();
-  times.prepare_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  times.prepare_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (s) s = m.graph->run(m.plan, t0);
   if (!s) {
     detail::make_fallback_plan(m.options.vehicle, m.options.fallback, m.options.mppi.dt, scene.ego,
                                s, m.plan);
-  } else {
-    m.graph->run(m.plan);
   }
   times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return m.plan;

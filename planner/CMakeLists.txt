@@ -2,4 +2,6 @@
 # preparation and the sampling core whose stages the flow graph runs.
 aimppi_library(aimppi_planner
   SOURCES status.cpp dynamics.cpp options.cpp route.cpp mppi_core.cpp fallback.cpp
-  DEPENDS aimppi_kernels)
+          clustering.cpp interaction.cpp
+  DEPENDS aimppi_engine)
+target_include_directories(aimppi_planner PRIVATE ${AIMPPI_RANDOM123_INCLUDE_DIR})

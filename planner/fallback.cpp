@@ -26,6 +26,8 @@ void make_fallback_plan(const VehicleParams& vehicle, const FallbackOptions& fal
   }
   plan.status = why;
   plan.fallback = true;
+  plan.degraded = false;
+  plan.diagnostics.intent_count = 0;
   plan.diagnostics.chosen = {};
   plan.diagnostics.min_cost = plan.diagnostics.mean_cost = 0.0;
   plan.diagnostics.effective_sample_size = 0.0;

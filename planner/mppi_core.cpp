@@ -7,9 +7,11 @@
 
 namespace aimppi::detail {
 
-void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& kernels) {
+void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& kernels,
+                     InteractionStage* interaction) {
   opt_ = options;
   kernels_ = &kernels;
+  interaction_ = interaction;
   const auto& v = options.vehicle;
   bike_ = {static_cast<float>(options.mppi.dt), static_cast<float>(v.wheelbase),
            static_cast<float>(v.max_steering),  static_cast<float>(v.max_steering_rate),
@@ -28,7 +30,8 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
   accel_.assign(ctrl, 0.0f);
   steer_.assign(ctrl, 0.0f);
   for (auto* b : {&x_, &y_, &heading_, &speed_, &steering_}) b->assign(state, 0.0f);
-  for (auto* b : {&tracking_, &speed_cost_, &effort_, &terminal_, &total_, &weights_, &scratch_})
+  for (auto* b :
+       {&tracking_, &speed_cost_, &effort_, &terminal_, &total_, &weights_, &scratch_, &risk_})
     b->assign(stride_, 0.0f);
   best_accel_.assign(steps_, 0.0f);
   best_steer_.assign(steps_, 0.0f);
@@ -80,7 +83,20 @@ Status MppiCore::prepare(const Scene& scene) {
   init_[4] = static_cast<float>(
       std::clamp(ego_.steering, -opt_.vehicle.max_steering, opt_.vehicle.max_steering));
   target_speed_ = static_cast<float>(std::min(scene.route.target_speed, opt_.vehicle.max_speed));
+  if (interaction_ != nullptr) {
+    std::fill(risk_.begin(), risk_.end(), 0.0f);
+    return interaction_->prepare(scene, {ego_.x, ego_.y});
+  }
   return Status::ok();
+}
+
+SampleView MppiCore::view() const {
+  return {x_.data(),     y_.data(),     heading_.data(), speed_.data(), steering_.data(),
+          accel_.data(), steer_.data(), samples_,        steps_,        stride_};
+}
+
+Status MppiCore::cluster(int active_clusters) {
+  return interaction_->cluster(view(), active_clusters);
 }
 
 kernels::TrackingParams MppiCore::tracking_params() const {
@@ -167,6 +183,9 @@ kernels::WeightsSummary MppiCore::compute_weights() {
 
 void MppiCore::finalize(Plan& plan) {
   const auto& k = *kernels_;
+  if (interaction_ != nullptr) {
+    for (int i = 0; i < samples_; ++i) total_[i] += risk_[i];
+  }
   const kernels::WeightsSummary ws = compute_weights();
   k.weighted_sum(weights_.data(), accel_.data(), samples_, steps_, stride_, best_accel_.data());
   k.weighted_sum(weights_.data(), steer_.data(), samples_, steps_, stride_, best_steer_.data());
@@ -201,8 +220,17 @@ void MppiCore::finalize(Plan& plan) {
   d.effective_sample_size = ws.ess;
   d.temperature = temperature_;
   d.chosen = {tr, sp, ef, te, 0.0};
+  if (interaction_ != nullptr) {
+    interaction_->diagnose(bx_.data(), by_.data(), bh_.data(), weights_.data(), samples_, d);
+    double risk = 0.0;
+    for (double p : d.collision_profile) {
+      risk += opt_.risk.w_soft * p + (p > opt_.risk.threshold ? opt_.risk.w_hard : 0.0);
+    }
+    d.chosen.risk = risk;
+  }
   plan.status = Status::ok();
   plan.fallback = false;
+  plan.degraded = false;
 
   // Warm start: shift by one step, repeat the last control.
   for (int t = 0; t + 1 < steps_; ++t) {

@@ -5,6 +5,9 @@
 //                    fix the ego-centred frame.
 //   run_chunk(c)     parallel over chunks of samples: Philox noise, perturb
 //                    the warm start, clamp, roll out, path-tracking cost.
+//   cluster()        serial, interaction-aware methods: k-means and the
+//                    predictor's shared pass (InteractionStage)
+//   predict(g)/risk(u) per cluster: rollouts of the predictor, risk costs
 //   finalize(plan)   serial: importance weights, weighted update, the plan's
 //                    trajectory and cost breakdown, shifted warm start.
 //
@@ -20,20 +23,28 @@
 #include "aimppi/types.hpp"
 #include "kernels/kernels.hpp"
 #include "planner/aligned.hpp"
+#include "planner/interaction.hpp"
 #include "planner/route.hpp"
 
 namespace aimppi::detail {
 
 class MppiCore {
  public:
-  // options must be valid (checked by the caller).
-  void setup(const PlannerOptions& options, const kernels::KernelTable& kernels);
+  // options must be valid (checked by the caller). interaction: the
+  // interaction-aware stages (set up by the caller), or null for tracking.
+  void setup(const PlannerOptions& options, const kernels::KernelTable& kernels,
+             InteractionStage* interaction = nullptr);
+  int stride() const { return stride_; }
 
   int chunk_count() const { return chunks_; }
   const kernels::KernelTable& kernels() const { return *kernels_; }
 
   Status prepare(const Scene& scene);
   void run_chunk(int chunk);
+  Status cluster(int active_clusters);
+  void predict(int group) { interaction_->predict(group); }
+  void risk(int unit) { interaction_->risk(unit, view(), risk_.data()); }
+  InteractionStage* interaction() const { return interaction_; }
   void finalize(Plan& plan);
 
   // Forgets the warm start and the last applied control.
@@ -63,6 +74,7 @@ class MppiCore {
   }
   kernels::TrackingParams tracking_params() const;
   kernels::WeightsSummary compute_weights();
+  SampleView view() const;
 
   PlannerOptions opt_;
   const kernels::KernelTable* kernels_ = nullptr;
@@ -85,6 +97,8 @@ class MppiCore {
   AlignedVector<float> accel_, steer_;                       // T rows: perturbed, then effective
   AlignedVector<float> x_, y_, heading_, speed_, steering_;  // T + 1 rows
   AlignedVector<float> tracking_, speed_cost_, effort_, terminal_, total_, weights_, scratch_;
+  AlignedVector<float> risk_;  // risk cost per sample (interaction-aware methods)
+  InteractionStage* interaction_ = nullptr;
 
   // One-sample buffers to evaluate the chosen sequence with the same kernels.
   AlignedVector<float> best_accel_, best_steer_;

@@ -56,13 +56,94 @@ Status FallbackOptions::validate() const {
   return check_range("fallback.decel", decel, 0.1, 20.0);
 }
 
+std::string_view to_string(Method method) {
+  switch (method) {
+    case Method::kTrackingOnly:
+      return "tracking";
+    case Method::kOurs:
+      return "ours";
+    case Method::kPredictThenPlan:
+      return "b1";
+    case Method::kRecedingHorizon:
+      return "b2";
+    case Method::kUnimodal:
+      return "b3";
+    case Method::kPassive:
+      return "b4";
+  }
+  return "unknown";
+}
+
+bool parse_method(std::string_view name, Method* out) {
+  const struct {
+    const char* name;
+    Method method;
+  } names[] = {{"tracking", Method::kTrackingOnly},
+               {"ours", Method::kOurs},
+               {"b1", Method::kPredictThenPlan},
+               {"predict-then-plan", Method::kPredictThenPlan},
+               {"b2", Method::kRecedingHorizon},
+               {"receding-horizon", Method::kRecedingHorizon},
+               {"b3", Method::kUnimodal},
+               {"unimodal", Method::kUnimodal},
+               {"b4", Method::kPassive},
+               {"passive", Method::kPassive}};
+  for (const auto& n : names) {
+    if (name == n.name) {
+      *out = n.method;
+      return true;
+    }
+  }
+  return false;
+}
+
+Status PredictionOptions::validate() const {
+  Status s;
+  if (model_path.empty()) {
+    return Status(StatusCode::kInvalidOption,
+                  "prediction.model_path is empty: the interaction-aware methods need a model");
+  }
+  if (!(s = check_range("prediction.clusters", clusters, 1, 64))) return s;
+  if (!(s = check_range("prediction.rollouts", rollouts, 1, 256))) return s;
+  if (!(s = check_range("prediction.max_agents", max_agents, 1, 64))) return s;
+  if (!(s = check_range("prediction.agent_radius", agent_radius, 1e-3, 500.0))) return s;
+  if (!(s = check_range("prediction.max_map_segments", max_map_segments, 1, 4096))) return s;
+  if (!(s = check_range("prediction.map_radius", map_radius, 1e-3, 1000.0))) return s;
+  if (!(s = check_range("prediction.top_k", top_k, 0, 4096))) return s;
+  if (!(s = check_range("prediction.temperature", temperature, 1e-3, 100.0))) return s;
+  return check_range("prediction.kmeans_iterations", kmeans_iterations, 0, 100);
+}
+
+Status RiskOptions::validate() const {
+  Status s;
+  if (!(s = check_range("risk.sigma", sigma, 0.01, 20.0))) return s;
+  if (!(s = check_nonnegative("risk.w_soft", w_soft))) return s;
+  if (!(s = check_nonnegative("risk.w_hard", w_hard))) return s;
+  if (!(s = check_range("risk.threshold", threshold, 1e-9, 1.0 - 1e-9))) return s;
+  if (!(s = check_range("risk.circles", circles, 1, 4))) return s;
+  return check_range("risk.mc_draws", mc_draws, 16, 65536);
+}
+
+Status BudgetOptions::validate() const {
+  if (cycle_ms == 0.0) return Status::ok();
+  return check_range("budget.cycle_ms", cycle_ms, 1e-3, 10000.0);
+}
+
 Status PlannerOptions::validate() const {
   Status s;
   if (!(s = vehicle.validate())) return s;
   if (!(s = mppi.validate())) return s;
   if (!(s = cost.validate())) return s;
   if (!(s = execution.validate())) return s;
-  return fallback.validate();
+  if (!(s = fallback.validate())) return s;
+  if (method == Method::kTrackingOnly) return Status::ok();
+  if (static_cast<int>(method) > static_cast<int>(Method::kPassive)) {
+    return Status::format(StatusCode::kInvalidOption, "method = %d: unknown",
+                          static_cast<int>(method));
+  }
+  if (!(s = prediction.validate())) return s;
+  if (!(s = risk.validate())) return s;
+  return budget.validate();
 }
 
 }  // namespace aimppi

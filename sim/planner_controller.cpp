@@ -1,5 +1,6 @@
 #include "aimppi/sim/planner_controller.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 #include "aimppi/sim/random.hpp"
@@ -10,8 +11,9 @@ PlannerController::PlannerController(const PlannerOptions& options) : options_(o
 PlannerController::~PlannerController() = default;
 
 std::vector<std::string> PlannerController::report_channels() const {
-  return {"fallback",   "min_cost",  "mean_cost", "effective_sample_size",
-          "cost_total", "cost_risk", "plan_ms"};
+  return {"fallback",     "min_cost",  "mean_cost", "effective_sample_size",
+          "cost_total",   "cost_risk", "plan_ms",   "degraded",
+          "intent_agent", "p_yield",   "p_proceed", "risk_max"};
 }
 
 int PlannerController::plan_points() const {
@@ -28,6 +30,7 @@ Status PlannerController::reset(const EgoTask& task, std::uint64_t seed) {
   planner_ = std::make_unique<Planner>(opt);
   if (!planner_->setup_status()) return planner_->setup_status();
   scene_ = Scene{};
+  has_ego_ = false;
   scene_.map = task.map;
   scene_.route.path = task.route.points();
   scene_.route.target_speed = task.target_speed;
@@ -36,7 +39,13 @@ Status PlannerController::reset(const EgoTask& task, std::uint64_t seed) {
 
 Status PlannerController::act(const Observation& obs, Control* control, ControllerReport* report) {
   scene_.time = obs.time;
+  if (has_ego_) {
+    // The ego's own past at 0.1 s feeds the predictor's history (1 s).
+    scene_.ego_history.push_back(scene_.ego);
+    if (scene_.ego_history.size() > 10) scene_.ego_history.erase(scene_.ego_history.begin());
+  }
   scene_.ego = obs.ego;
+  has_ego_ = true;
   scene_.agents.clear();
   if (obs.agents != nullptr) scene_.agents = *obs.agents;
   const Plan& plan = planner_->plan(scene_);
@@ -48,9 +57,30 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
   }
   *control = plan.controls.front();
   const auto& d = plan.diagnostics;
-  report->values = {plan.fallback ? 1.0 : 0.0, d.min_cost,       d.mean_cost,
-                    d.effective_sample_size,   d.chosen.total(), d.chosen.risk,
-                    d.times.total_ms};
+  // The most interacting agent: the one whose rollouts conflict most.
+  int focus = -1;
+  double best = 0.0;
+  for (int a = 0; a < d.intent_count; ++a) {
+    const double c = d.intents[a].p_yield + d.intents[a].p_proceed;
+    if (c > best) {
+      best = c;
+      focus = a;
+    }
+  }
+  double risk_max = 0.0;
+  for (double p : d.collision_profile) risk_max = std::max(risk_max, p);
+  report->values = {plan.fallback ? 1.0 : 0.0,
+                    d.min_cost,
+                    d.mean_cost,
+                    d.effective_sample_size,
+                    d.chosen.total(),
+                    d.chosen.risk,
+                    d.times.total_ms,
+                    plan.degraded ? 1.0 : 0.0,
+                    focus >= 0 ? static_cast<double>(d.intents[focus].id) : -1.0,
+                    focus >= 0 ? d.intents[focus].p_yield : 0.0,
+                    focus >= 0 ? d.intents[focus].p_proceed : 0.0,
+                    risk_max};
   report->plan.clear();
   for (const auto& s : plan.trajectory) report->plan.push_back({s.x, s.y});
   return Status::ok();
@@ -58,8 +88,9 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
 
 std::string PlannerController::describe_json() const {
   std::ostringstream j;
-  j << "{\"policy\":\"planner\",\"samples\":" << options_.mppi.samples
-    << ",\"steps\":" << options_.mppi.steps << ",\"seed\":" << options_.mppi.seed << "}";
+  j << "{\"policy\":\"planner\",\"method\":\"" << to_string(options_.method)
+    << "\",\"samples\":" << options_.mppi.samples << ",\"steps\":" << options_.mppi.steps
+    << ",\"seed\":" << options_.mppi.seed << "}";
   return j.str();
 }
 

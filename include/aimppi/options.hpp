@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <string_view>
 
 #include "aimppi/dynamics.hpp"
 #include "aimppi/status.hpp"
@@ -65,12 +67,73 @@ struct FallbackOptions {
   Status validate() const;
 };
 
+// How the other agents enter the cost (the paper's method and baselines,
+// all on the same backbone; docs/planner.md).
+enum class Method : std::uint8_t {
+  kTrackingOnly = 0,  // no prediction: path tracking only (agents ignored)
+  kOurs,              // per cluster B ego-conditioned rollouts, per-step mixture weights
+  kPredictThenPlan,   // baseline 1: B rollouts, the ego sampled by the model, shared by all
+  kRecedingHorizon,   // baseline 2: B rollouts conditioned on the warm start only, shared
+  kUnimodal,          // baseline 3: per cluster one most-likely rollout per agent
+  kPassive,           // baseline 4: per cluster B rollouts, weights frozen at the first step
+};
+
+// "tracking", "ours", "b1" (or "predict-then-plan"), "b2" ("receding-horizon"),
+// "b3" ("unimodal"), "b4" ("passive").
+std::string_view to_string(Method method);
+bool parse_method(std::string_view name, Method* out);
+
+// The predictor and the nested sampling.
+struct PredictionOptions {
+  std::string model_path;      // safetensors file of the predictor (needed unless kTrackingOnly)
+  int clusters = 8;            // C, k-means clusters of the samples, 1..64
+  int rollouts = 16;           // B, predictor rollouts per cluster, 1..256
+  int max_agents = 8;          // nearest agents predicted (besides the ego), 1..64
+  double agent_radius = 60.0;  // m, agents farther from the ego are ignored, (0, 500]
+  int max_map_segments = 256;  // nearest map segments given to the predictor, 1..4096
+  double map_radius = 80.0;    // m, lanes are segmented within this distance, (0, 1000]
+  int top_k = 8;               // top-K sampling (0 = whole vocabulary), 0..4096
+  double temperature = 1.0;    // sampling temperature, (0, 100]
+  int kmeans_iterations = 4;   // Lloyd iterations after the farthest-point start, 0..100
+  Status validate() const;
+};
+
+enum class RiskEstimator : std::uint8_t {
+  kAnalytic = 0,  // exact disk probability per mixture component (default)
+  kMonteCarlo,    // agent positions drawn from the mixtures (checked alternative)
+};
+
+// Collision risk and its cost (paper eqs. 11-13). Both vehicles are unions of
+// `circles` circles along their length covering the box.
+struct RiskOptions {
+  double sigma = 0.6;      // m, std of every mixture component, (0.01, 20]
+  double w_soft = 100.0;   // cost per unit of joint collision probability per step, >= 0
+  double w_hard = 1000.0;  // cost per step whose probability exceeds `threshold`, >= 0
+  double threshold = 0.1;  // delta of the hard penalty, (0, 1)
+  int circles = 3;         // circles per vehicle, 1..4
+  RiskEstimator estimator = RiskEstimator::kAnalytic;
+  int mc_draws = 512;  // Monte Carlo draws per agent and step, 16..65536
+  Status validate() const;
+};
+
+// A soft deadline for one cycle (docs/planner.md, "Time budget"): when the
+// prediction stage would not finish within it, fewer clusters are predicted
+// (at least one) and the plan is flagged as degraded.
+struct BudgetOptions {
+  double cycle_ms = 0.0;  // 0 = no budget; otherwise in (0, 10000]
+  Status validate() const;
+};
+
 struct PlannerOptions {
   VehicleParams vehicle;
   MppiOptions mppi;
   CostOptions cost;
   ExecutionOptions execution;
   FallbackOptions fallback;
+  Method method = Method::kTrackingOnly;
+  PredictionOptions prediction;
+  RiskOptions risk;
+  BudgetOptions budget;
   Status validate() const;
 };
 

@@ -21,12 +21,28 @@ struct CostBreakdown {
   double total() const { return tracking + speed + effort + terminal + risk; }
 };
 
-// Wall time per stage of the last cycle, in milliseconds.
+// Wall time per stage of the last cycle, in milliseconds. Stages that run
+// concurrently in the flow graph (prediction of one cluster beside the risk
+// of another) are timed from the first start to the last end.
 struct StageTimes {
-  double prepare_ms = 0.0;
-  double rollout_ms = 0.0;  // perturb, rollout and cost of all samples
+  double prepare_ms = 0.0;  // scene checks, route, agent and map encoding
+  double rollout_ms = 0.0;  // perturb, rollout and tracking cost of all samples
+  double cluster_ms = 0.0;  // k-means and the predictor's shared history pass
+  double predict_ms = 0.0;  // predictor rollouts of every cluster
+  double risk_ms = 0.0;     // mixture weights and collision risk
   double update_ms = 0.0;   // weights, weighted sum, shift, plan trajectory
   double total_ms = 0.0;
+};
+
+// What the predictor expects of one interacting agent under the chosen plan:
+// the mixture weight (at the horizon) of its rollouts in which it passes the
+// point where its path meets the ego's after the ego (yields), before the ego
+// (proceeds), or where the paths never come within reach (no conflict).
+struct AgentIntent {
+  std::int32_t id = 0;
+  double p_yield = 0.0;
+  double p_proceed = 0.0;
+  double p_no_conflict = 0.0;
 };
 
 struct Diagnostics {
@@ -37,11 +53,23 @@ struct Diagnostics {
   double temperature = 0.0;            // beta used by the update
   CostBreakdown chosen;                // cost of the returned plan
   StageTimes times;
+  // Interaction-aware methods only (sized at setup; `intent_count` valid):
+  int clusters = 0;  // clusters predicted this cycle
+  int intent_count = 0;
+  std::vector<AgentIntent> intents;  // per predicted agent, nearest first
+  // Joint collision probability of the plan's trajectory at steps 1..T
+  // against the predictions of the cluster carrying the most weight.
+  std::vector<double> collision_profile;
+  double counted_flops = 0.0;  // predictor FLOPs of the cycle (counted)
 };
 
 struct Plan {
-  Status status;                     // ok, or what went wrong (then fallback = true)
-  bool fallback = false;             // true: a safe braking plan, not an optimised one
+  // ok, or what went wrong: then either fallback = true (a safe braking
+  // plan) or, for budget_exceeded, degraded = true (optimised with fewer
+  // clusters than configured).
+  Status status;
+  bool fallback = false;
+  bool degraded = false;
   std::vector<Control> controls;     // T controls, controls[0] is to be applied now
   std::vector<EgoState> trajectory;  // T + 1 states, trajectory[0] = measured state
   Diagnostics diagnostics;

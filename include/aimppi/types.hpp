@@ -77,8 +77,12 @@ struct Route {
 
 // Everything the planner observes at one instant.
 struct Scene {
-  double time = 0.0;               // s, monotonic
-  EgoState ego;                    // measured ego state
+  double time = 0.0;  // s, monotonic
+  EgoState ego;       // measured ego state
+  // Optional ego history at 0.1 s, oldest first, ending one step before
+  // `ego`; when shorter than the predictor needs, the planner extends it
+  // backwards at constant speed and heading.
+  std::vector<EgoState> ego_history;
   std::vector<AgentTrack> agents;  // surrounding agents
   const Map* map = nullptr;        // lane-level map (may be null for path tracking)
   Route route;                     // reference to track

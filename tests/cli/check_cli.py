@@ -50,6 +50,25 @@ class Cli(unittest.TestCase):
             self.assertGreater(j[key], 0.0)
         self.assertLessEqual(j["median_ms"], j["p99_ms"])
 
+    def test_bench_wref_json(self):
+        r = run("bench", "--workload", "W-ref", "--cycles", "3", "--warmup", "1", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        j = json.loads(r.stdout)
+        self.assertEqual(j["workload"], "W-ref")
+        self.assertEqual(j["samples"], 1024)
+        for key in ("median_ms", "p99_ms", "predictor_flops", "gemm_gflops_per_s_one_core"):
+            self.assertGreater(j[key], 0.0)
+        for stage in ("rollout", "cluster", "predict", "risk", "update"):
+            self.assertIn(stage, j["stage_median_ms"])
+
+    def test_scenario_with_each_method(self):
+        for method in ("ours", "b1", "b2", "b3", "b4"):
+            r = run("run", "--scenario", "onramp-merge", "--method", method, "--seed", "1003",
+                    "--samples", "256", "--clusters", "4", "--rollouts", "8", "--json")
+            self.assertEqual(r.returncode, 0, method + ": " + r.stderr)
+            j = json.loads(r.stdout)
+            self.assertIn("collision", j["metrics"], method)
+
     def test_errors_name_the_argument(self):
         cases = [
             (["run", "--samples", "0"], "--samples"),
@@ -57,6 +76,9 @@ class Cli(unittest.TestCase):
             (["run", "--duration", "abc"], "--duration"),
             (["bench", "--workload", "nope"], "--workload"),
             (["frobnicate"], "frobnicate"),
+            (["run", "--scenario", "left-turn", "--method", "b9"], "--method"),
+            (["run", "--scenario", "left-turn", "--model", "/nonexistent.safetensors"],
+             "/nonexistent.safetensors"),
         ]
         for args, needle in cases:
             r = run(*args)

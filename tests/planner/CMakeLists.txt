@@ -4,3 +4,7 @@ aimppi_test(test_planner_core SOURCES test_core.cpp LIBS aimppi_planner)
 aimppi_test(test_planner_closed_loop SOURCES test_closed_loop.cpp LIBS aimppi_graph)
 # Its own executable: it replaces the global allocation functions to count.
 aimppi_test(test_planner_allocations SOURCES test_allocations.cpp LIBS aimppi_graph)
+target_compile_definitions(test_planner_allocations PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aimppi_test(test_planner_interaction SOURCES test_interaction.cpp LIBS aimppi_graph)
+target_compile_definitions(test_planner_interaction PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aimppi_test(test_planner_clustering SOURCES test_clustering.cpp LIBS aimppi_planner)

@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "aimppi/aimppi.hpp"
+#include "planner/road_scene.hpp"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define AIMPPI_COUNTING 0
@@ -100,6 +101,37 @@ TEST(Allocations, NoneDuringPlanningCycles) {
     g_counting = false;
     EXPECT_TRUE(fb.fallback);
     EXPECT_EQ(g_allocations.load(), 0) << "threads = " << threads;
+  }
+#endif
+}
+
+TEST(Allocations, NoneWithThePredictor) {
+#if !AIMPPI_COUNTING
+  GTEST_SKIP() << "allocation counting is off under sanitizers";
+#else
+  for (Method method : {Method::kOurs, Method::kPredictThenPlan}) {
+    PlannerOptions o;
+    o.method = method;
+    o.prediction.model_path = testing::kModel;
+    o.mppi.samples = 512;
+    o.prediction.clusters = 4;
+    o.prediction.rollouts = 8;
+    o.execution.threads = 2;
+    Planner planner(o);
+    ASSERT_TRUE(planner.setup_status().is_ok()) << planner.setup_status().message();
+    testing::Road road;
+    for (int c = 0; c < 3; ++c) {
+      road.scene.ego =
+          step_bicycle(o.vehicle, road.scene.ego, planner.plan(road.scene).controls[0], 0.1);
+    }
+    g_allocations = 0;
+    g_counting = true;
+    for (int c = 0; c < 10; ++c) {
+      const Plan& p = planner.plan(road.scene);
+      road.scene.ego = step_bicycle(o.vehicle, road.scene.ego, p.controls[0], 0.1);
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << to_string(method);
   }
 #endif
 }

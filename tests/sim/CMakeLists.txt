@@ -5,3 +5,7 @@ aimppi_test(test_sim
   LIBS aimppi_sim)
 target_compile_definitions(test_sim PRIVATE
   AIMPPI_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+# The planner with the shipped predictor in closed loop (slower: its own binary).
+aimppi_test(test_sim_planner SOURCES test_planner_behaviour.cpp LIBS aimppi_sim)
+target_compile_definitions(test_sim_planner PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,8 +4,11 @@
 // first control.
 //
 // Reported channels: fallback (0/1), min_cost, mean_cost, effective_sample_size,
-// cost_total, cost_risk, plan_ms; plus the planned trajectory's rear-axle
-// positions (plan_points() = horizon + 1).
+// cost_total, cost_risk, plan_ms, degraded (0/1), and for the interaction-
+// aware methods the agent whose predicted rollouts conflict most with the
+// plan (intent_agent: its id, -1 if none) with its p_yield and p_proceed, and
+// risk_max, the plan's largest per-step joint collision probability; plus the
+// planned trajectory's rear-axle positions (plan_points() = horizon + 1).
 // Thread-safety: as aimppi::Planner (one episode at a time).
 #pragma once
 
@@ -37,6 +40,7 @@ class PlannerController final : public EgoController {
   std::unique_ptr<Planner> planner_;
   EgoTask task_;
   Scene scene_;
+  bool has_ego_ = false;
 };
 
 }  // namespace aimppi::sim

@@ -1,0 +1,45 @@
+#include "planner_args.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace aimppi::cli {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& planner_option_names() {
+  static const std::vector<std::string> names = {"method",   "model",   "samples",  "clusters",
+                                                 "rollouts", "threads", "budget-ms"};
+  return names;
+}
+
+std::string default_model_path() {
+  if (const char* env = std::getenv("AIMPPI_MODEL"); env != nullptr && *env != '\0') return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed =
+        exe.parent_path() / ".." / "share" / "aimppi" / "models" / "garpm.safetensors";
+    if (fs::exists(installed)) return installed.lexically_normal().string();
+  }
+  return (fs::path(AIMPPI_SOURCE_DIR) / "models" / "garpm.safetensors").string();
+}
+
+PlannerOptions planner_options(const Args& args, const std::string& default_method) {
+  PlannerOptions opt;
+  const std::string method = args.get_string("method", default_method);
+  if (!parse_method(method, &opt.method)) {
+    throw UsageError{"--method = '" + method + "': must be tracking, ours, b1, b2, b3 or b4"};
+  }
+  opt.prediction.model_path = args.get_string("model", default_model_path());
+  opt.mppi.samples = static_cast<int>(args.get_int("samples", opt.mppi.samples, 1, 65536));
+  opt.prediction.clusters =
+      static_cast<int>(args.get_int("clusters", opt.prediction.clusters, 1, 64));
+  opt.prediction.rollouts =
+      static_cast<int>(args.get_int("rollouts", opt.prediction.rollouts, 1, 256));
+  opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
+  opt.budget.cycle_ms = args.get_double("budget-ms", 0.0, 0.0, 10000.0);
+  return opt;
+}
+
+}  // namespace aimppi::cli

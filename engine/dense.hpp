@@ -1,0 +1,126 @@
+// Dense kernels of the predictor: the products, normalisations, attention
+// and token selection that dominate its cost, compiled once per instruction
+// set (dense_<isa>.cpp, Eigen for the matrix products) and chosen at run time.
+//
+// Layout: matrices are row-major float arrays with a leading dimension (ld,
+// floats between row starts); weights are PyTorch's Linear layout [out, in].
+// Contract of every kernel: no allocation, no threads, no exceptions, no I/O;
+// pointers need not be aligned; n >= 0 rows. Results depend only on the
+// inputs and the sizes of the call (never on the thread), so a caller that
+// partitions work the same way gets bit-identical results.
+//
+// Accuracy: float32 throughout; sums are reassociated (SIMD), exp is Eigen's
+// vectorised one (within a few ulp of std::exp).
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+namespace aimppi::engine {
+
+enum class LinearMode : int {
+  kSet = 0,      // y = x w^T + b
+  kSetRelu = 1,  // y = max(0, x w^T + b)
+  kAdd = 2,      // y += x w^T + b
+};
+
+// Attention of n destination rows over their sources, with the edge
+// encodings e_ij folded through the head (exact algebra, cheaper than
+// projecting every edge):
+//   score_hj = (q_h . k_hj + (Wke_h^T q_h) . e_ij) / sqrt(dh)
+//   agg_h    = sum_j a_hj v_hj + Wve_h (sum_j a_hj e_ij),  a_h = softmax_j(score_h)
+// where k_j/v_j are the source rows of Wk sn_j + bk and Wv sn_j + bv.
+// A row with no source gets agg = 0.
+struct AttentionArgs {
+  int n = 0;
+  int heads = 0, head_dim = 0, edge_hidden = 0;
+  int max_sources = 0;
+  const float* q = nullptr;  // [n, d], ld_q
+  int ld_q = 0;
+  const float* keys = nullptr;  // source rows, row index from `sources`, ld_kv
+  const float* values = nullptr;
+  int ld_kv = 0;
+  const std::int32_t* sources = nullptr;  // [n, max_sources]
+  const std::int32_t* counts = nullptr;   // [n]
+  const float* edges = nullptr;           // [n, max_sources, edge_hidden]
+  const float* ke_wt = nullptr;  // [heads, edge_hidden, head_dim]: Wke_h transposed per head
+  const float* ve_w = nullptr;   // [d, edge_hidden] (Linear(eh->d).weight)
+  float* agg = nullptr;          // [n, d], ld_agg
+  int ld_agg = 0;
+  float* qe = nullptr;       // [n, heads * edge_hidden] scratch
+  float* ebar = nullptr;     // [n, heads * edge_hidden] scratch
+  float* scratch = nullptr;  // attention_scratch_floats(...)
+};
+
+// Token choice per row from logits (documented in sampler.hpp): candidates
+// are the top_k largest logits (ties: lower index), or every token when
+// top_k == 0, top_k >= vocab or greedy; p_i ∝ exp((l_i - l_max) / T) over
+// them. Greedy takes the largest logit (lowest index among ties); otherwise
+// the first candidate (top-K: decreasing logit; whole vocabulary: increasing
+// index) whose cumulative weight exceeds u * Z. A row with forced[i] >= 0
+// takes that token. log_lik = (l_k - l_max) / T - log Z, -inf for a forced
+// token outside the candidates. Rows with active[i] == 0 are left untouched.
+struct SelectArgs {
+  int n = 0, vocab = 0, top_k = 0;
+  float inv_temperature = 1.0f;
+  bool greedy = false;
+  const float* logits = nullptr;  // [n, vocab], ld
+  int ld = 0;
+  const float* uniforms = nullptr;        // [n] in [0, 1)
+  const std::uint8_t* active = nullptr;   // [n] or null (all)
+  const std::int32_t* forced = nullptr;   // [n] or null; -1: choose
+  std::int32_t* tokens = nullptr;         // [n]
+  float* log_lik = nullptr;               // [n]
+  float* scratch = nullptr;               // select_scratch_floats(...)
+  std::int32_t* index_scratch = nullptr;  // select_scratch_ints(top_k)
+};
+
+struct DenseKernels {
+  const char* isa;  // "baseline", "avx2", "avx512"
+
+  // y[n, out] (mode) x[n, in] w^T + b, w: [out, in], b: [out] or null.
+  void (*linear)(const float* x, int ld_x, int n, int in, const float* w, const float* b, int out,
+                 float* y, int ld_y, LinearMode mode);
+  // y = (x - mean) / sqrt(var + 1e-5) * g + b per row of d (biased variance).
+  void (*layer_norm)(const float* x, int ld_x, int n, int d, const float* g, const float* b,
+                     float* y, int ld_y);
+  void (*attention)(const AttentionArgs& a);
+  // z = sigmoid(z) * agg elementwise over [n, d].
+  void (*gate)(float* z, int ld_z, const float* agg, int ld_agg, int n, int d);
+  // e[m, eh] = max(0, f[m, 6] w^T + b) with w^T given as wt [6, eh].
+  void (*edge_encode)(const float* f, int m, const float* wt, const float* b, int eh, float* e);
+  // out[i] = (px[i] - x)^2 + (py[i] - y)^2.
+  void (*squared_distance)(const float* px, const float* py, int n, float x, float y, float* out);
+  // The (at most) cap points nearest to (x, y) with squared distance <= r2,
+  // in increasing distance (ties: lower index): indices into best_i, squared
+  // distances into best_d; returns their count. dist: scratch of n floats.
+  int (*nearest)(const float* px, const float* py, int n, float x, float y, float r2, int cap,
+                 float* dist, float* best_d, std::int32_t* best_i);
+  void (*select)(const SelectArgs& a);
+};
+
+inline int attention_scratch_floats(int heads, int max_sources) {
+  return heads * max_sources + 16;
+}
+inline int select_scratch_floats(int vocab, int top_k) {
+  return vocab + 3 * top_k + vocab / 16 + 32;
+}
+inline int select_scratch_ints(int top_k) {
+  return 2 * top_k + 1;
+}
+
+// The best variant this CPU supports (chosen once).
+const DenseKernels& best_dense_kernels();
+// A variant by name, or nullptr when not compiled in or not supported here.
+const DenseKernels* find_dense_kernels(std::string_view isa);
+// Every variant usable here, baseline first.
+std::vector<const DenseKernels*> usable_dense_kernels();
+
+namespace detail {
+const DenseKernels& dense_kernels_baseline();
+const DenseKernels& dense_kernels_avx2();
+const DenseKernels& dense_kernels_avx512();
+}  // namespace detail
+
+}  // namespace aimppi::engine

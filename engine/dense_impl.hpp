@@ -1,0 +1,469 @@
+// Implementation of the dense kernels, included once by each dense_<isa>.cpp
+// after it has renamed the Eigen namespace (see there). Everything here has
+// internal linkage: the per-ISA copies never meet at link time.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#if defined(__AVX2__) || defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include "engine/dense.hpp"
+
+namespace aimppi::engine {
+namespace {
+
+using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using MapMat = Eigen::Map<RowMatrix, Eigen::Unaligned, Eigen::OuterStride<>>;
+using MapConstMat = Eigen::Map<const RowMatrix, Eigen::Unaligned, Eigen::OuterStride<>>;
+using MapConstRow = Eigen::Map<const Eigen::RowVectorXf>;
+using MapArray = Eigen::Map<Eigen::ArrayXf>;
+
+// Eigen's product packs blocks of kc x mc (lhs) and kc x nc (rhs) floats on
+// the stack while they fit EIGEN_STACK_ALLOCATION_LIMIT (128 KiB) and on the
+// heap beyond. Splitting rows and columns so that depth x chunk stays under
+// that keeps every product allocation-free. The split depends on the sizes
+// only, so results stay independent of the thread.
+constexpr long kPackFloats = 24 * 1024;
+
+void linear_impl(const float* x, int ld_x, int n, int in, const float* w, const float* b, int out,
+                 float* y, int ld_y, LinearMode mode) {
+  if (n <= 0 || out <= 0) return;
+  const long depth = in > 0 ? in : 1;
+  const int chunk = static_cast<int>(kPackFloats / depth > 16 ? kPackFloats / depth : 16);
+  for (int c0 = 0; c0 < out; c0 += chunk) {
+    const int nc = out - c0 < chunk ? out - c0 : chunk;
+    const MapConstMat wt(w + static_cast<long>(c0) * in, nc, in, Eigen::OuterStride<>(in));
+    for (int r0 = 0; r0 < n; r0 += chunk) {
+      const int nr = n - r0 < chunk ? n - r0 : chunk;
+      const MapConstMat xm(x + static_cast<long>(r0) * ld_x, nr, in, Eigen::OuterStride<>(ld_x));
+      MapMat ym(y + static_cast<long>(r0) * ld_y + c0, nr, nc, Eigen::OuterStride<>(ld_y));
+      // Set: start from the bias and accumulate (saves the product's own
+      // zeroing pass and a separate bias pass).
+      if (mode != LinearMode::kAdd) {
+        for (int r = 0; r < nr; ++r) {
+          float* yr = y + static_cast<long>(r0 + r) * ld_y + c0;
+          if (b != nullptr) {
+            for (int c = 0; c < nc; ++c) yr[c] = b[c0 + c];
+          } else {
+            for (int c = 0; c < nc; ++c) yr[c] = 0.0f;
+          }
+        }
+      } else if (b != nullptr) {
+        ym.rowwise() += MapConstRow(b + c0, nc);
+      }
+      ym.noalias() += xm * wt.transpose();
+      if (mode == LinearMode::kSetRelu) ym = ym.cwiseMax(0.0f);
+    }
+  }
+}
+
+void layer_norm_impl(const float* x, int ld_x, int n, int d, const float* g, const float* b,
+                     float* y, int ld_y) {
+  const float inv_d = 1.0f / static_cast<float>(d);
+  for (int i = 0; i < n; ++i) {
+    const float* xi = x + static_cast<long>(i) * ld_x;
+    float* yi = y + static_cast<long>(i) * ld_y;
+    float sum = 0.0f;
+#pragma omp simd reduction(+ : sum)
+    for (int k = 0; k < d; ++k) sum += xi[k];
+    const float mean = sum * inv_d;
+    float var = 0.0f;
+#pragma omp simd reduction(+ : var)
+    for (int k = 0; k < d; ++k) var += (xi[k] - mean) * (xi[k] - mean);
+    const float rs = 1.0f / std::sqrt(var * inv_d + 1e-5f);
+#pragma omp simd
+    for (int k = 0; k < d; ++k) yi[k] = (xi[k] - mean) * rs * g[k] + b[k];
+  }
+}
+
+inline float dot(const float* a, const float* b, int n) {
+  float s = 0.0f;
+#pragma omp simd reduction(+ : s)
+  for (int k = 0; k < n; ++k) s += a[k] * b[k];
+  return s;
+}
+
+// sum_r a[r] b[r] + c[r] e[r] over 16 floats, reduced as a tree (the
+// compiler's ordered reduction of a `simd` loop is a serial chain of adds).
+inline float dot16x2(const float* a, const float* b, const float* c, const float* e) {
+#if defined(__AVX512F__)
+  const __m512 p = _mm512_fmadd_ps(_mm512_loadu_ps(c), _mm512_loadu_ps(e),
+                                   _mm512_mul_ps(_mm512_loadu_ps(a), _mm512_loadu_ps(b)));
+  return _mm512_reduce_add_ps(p);
+#elif defined(__AVX2__) && defined(__FMA__)
+  __m256 p = _mm256_mul_ps(_mm256_loadu_ps(a), _mm256_loadu_ps(b));
+  p = _mm256_fmadd_ps(_mm256_loadu_ps(a + 8), _mm256_loadu_ps(b + 8), p);
+  p = _mm256_fmadd_ps(_mm256_loadu_ps(c), _mm256_loadu_ps(e), p);
+  p = _mm256_fmadd_ps(_mm256_loadu_ps(c + 8), _mm256_loadu_ps(e + 8), p);
+  __m128 q = _mm_add_ps(_mm256_castps256_ps128(p), _mm256_extractf128_ps(p, 1));
+  q = _mm_add_ps(q, _mm_movehl_ps(q, q));
+  q = _mm_add_ss(q, _mm_shuffle_ps(q, q, 1));
+  return _mm_cvtss_f32(q);
+#else
+  float s[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  for (int r = 0; r < 16; r += 4) {
+    for (int k = 0; k < 4; ++k) s[k] += a[r + k] * b[r + k] + c[r + k] * e[r + k];
+  }
+  return (s[0] + s[2]) + (s[1] + s[3]);
+#endif
+}
+
+// The per-row part of the attention: scores, softmax, value and edge
+// aggregation. DH/EH > 0 fix the head and edge widths at compile time (the
+// shipped 16/16 fill one AVX-512 register: one fused reduction per score).
+template <int DH, int EH>
+void attention_rows(const AttentionArgs& a) {
+  const int H = a.heads;
+  const int dh = DH > 0 ? DH : a.head_dim;
+  const int eh = EH > 0 ? EH : a.edge_hidden;
+  const int d = H * dh, he = H * eh;
+  const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
+  float* score = a.scratch;  // [H, max_sources]
+  for (int i = 0; i < a.n; ++i) {
+    float* agg = a.agg + static_cast<long>(i) * a.ld_agg;
+    float* eb = a.ebar + static_cast<long>(i) * he;
+    const int m = a.counts[i];
+    if (m == 0) {
+      for (int k = 0; k < d; ++k) agg[k] = 0.0f;
+      for (int c = 0; c < he; ++c) eb[c] = 0.0f;
+      continue;
+    }
+    const float* q = a.q + static_cast<long>(i) * a.ld_q;
+    const float* qe = a.qe + static_cast<long>(i) * he;
+    const std::int32_t* src = a.sources + static_cast<long>(i) * a.max_sources;
+    const float* e = a.edges + static_cast<long>(i) * a.max_sources * eh;
+    for (int j = 0; j < m; ++j) {
+      const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
+      const float* ej = e + j * eh;
+      for (int h = 0; h < H; ++h) {
+        float sc;
+        if constexpr (DH == 16 && EH == 16) {
+          sc = dot16x2(q + h * 16, kj + h * 16, qe + h * 16, ej);
+        } else {
+          sc = dot(q + h * dh, kj + h * dh, dh) + dot(qe + h * eh, ej, eh);
+        }
+        score[h * m + j] = sc * scale;
+      }
+    }
+    for (int h = 0; h < H; ++h) {
+      float mx = score[h * m];
+      for (int j = 1; j < m; ++j) mx = score[h * m + j] > mx ? score[h * m + j] : mx;
+      for (int j = 0; j < m; ++j) score[h * m + j] -= mx;
+    }
+    MapArray sc(score, H * m);
+    sc = sc.exp();
+    for (int h = 0; h < H; ++h) {
+      float z = 0.0f;
+      for (int j = 0; j < m; ++j) z += score[h * m + j];
+      const float inv = 1.0f / z;
+      for (int j = 0; j < m; ++j) score[h * m + j] *= inv;
+    }
+#if defined(__AVX512F__)
+    if constexpr (DH == 16 && EH == 16) {
+      // Head-major, accumulating in registers.
+      for (int h = 0; h < H; ++h) {
+        __m512 acc = _mm512_setzero_ps(), eacc = _mm512_setzero_ps();
+        for (int j = 0; j < m; ++j) {
+          const __m512 p = _mm512_set1_ps(score[h * m + j]);
+          acc = _mm512_fmadd_ps(
+              p, _mm512_loadu_ps(a.values + static_cast<long>(src[j]) * a.ld_kv + h * 16), acc);
+          eacc = _mm512_fmadd_ps(p, _mm512_loadu_ps(e + j * 16), eacc);
+        }
+        _mm512_storeu_ps(agg + h * 16, acc);
+        _mm512_storeu_ps(eb + h * 16, eacc);
+      }
+      continue;
+    }
+#endif
+    for (int k = 0; k < d; ++k) agg[k] = 0.0f;
+    for (int c = 0; c < he; ++c) eb[c] = 0.0f;
+    for (int j = 0; j < m; ++j) {
+      const float* vj = a.values + static_cast<long>(src[j]) * a.ld_kv;
+      const float* ej = e + j * eh;
+      for (int h = 0; h < H; ++h) {
+        const float p = score[h * m + j];
+        float* ah = agg + h * dh;
+        const float* vh = vj + h * dh;
+#pragma omp simd
+        for (int r = 0; r < dh; ++r) ah[r] += p * vh[r];
+        float* ebh = eb + h * eh;
+#pragma omp simd
+        for (int c = 0; c < eh; ++c) ebh[c] += p * ej[c];
+      }
+    }
+  }
+}
+
+void attention_impl(const AttentionArgs& a) {
+  const int H = a.heads, dh = a.head_dim, eh = a.edge_hidden, he = H * eh;
+  // qe_h = Wke_h^T q_h for every row: the edge part of the keys moved onto
+  // the query (per head: [n, dh] x [dh, eh]).
+  for (int h = 0; h < H; ++h) {
+    linear_impl(a.q + h * dh, a.ld_q, a.n, dh, a.ke_wt + static_cast<long>(h) * eh * dh, nullptr,
+                eh, a.qe + h * eh, he, LinearMode::kSet);
+  }
+  if (dh == 16 && eh == 16) {
+    attention_rows<16, 16>(a);
+  } else {
+    attention_rows<0, 0>(a);
+  }
+  // agg_h += Wve_h ebar_h, ebar_h = sum_j a_hj e_ij (per head: [n, eh] x [eh, dh]).
+  for (int h = 0; h < H; ++h) {
+    linear_impl(a.ebar + h * eh, he, a.n, eh, a.ve_w + static_cast<long>(h) * dh * eh, nullptr, dh,
+                a.agg + h * dh, a.ld_agg, LinearMode::kAdd);
+  }
+}
+
+void gate_impl(float* z, int ld_z, const float* agg, int ld_agg, int n, int d) {
+  if (n <= 0) return;
+  MapMat zm(z, n, d, Eigen::OuterStride<>(ld_z));
+  const MapConstMat am(agg, n, d, Eigen::OuterStride<>(ld_agg));
+  // sigmoid(z) = 1 / (1 + exp(-z)): exp overflows to inf for very negative z
+  // and the quotient is then exactly 0, as it should be.
+  zm.array() = am.array() / (1.0f + (-zm.array()).exp());
+}
+
+template <int EH>
+void edge_encode_fixed(const float* f, int m, const float* wt, const float* b, float* e) {
+  for (int j = 0; j < m; ++j) {
+    const float* fj = f + j * 6;
+    float acc[EH];
+#pragma omp simd
+    for (int c = 0; c < EH; ++c) acc[c] = b[c];
+    for (int q = 0; q < 6; ++q) {
+      const float fq = fj[q];
+#pragma omp simd
+      for (int c = 0; c < EH; ++c) acc[c] += fq * wt[q * EH + c];
+    }
+    float* ej = e + static_cast<long>(j) * EH;
+#pragma omp simd
+    for (int c = 0; c < EH; ++c) ej[c] = acc[c] > 0.0f ? acc[c] : 0.0f;
+  }
+}
+
+void edge_encode_impl(const float* f, int m, const float* wt, const float* b, int eh, float* e) {
+  if (eh == 16) {
+    edge_encode_fixed<16>(f, m, wt, b, e);
+    return;
+  }
+  for (int j = 0; j < m; ++j) {
+    const float* fj = f + j * 6;
+    float* ej = e + static_cast<long>(j) * eh;
+#pragma omp simd
+    for (int c = 0; c < eh; ++c) ej[c] = b[c];
+    for (int q = 0; q < 6; ++q) {
+      const float fq = fj[q];
+      const float* wq = wt + q * eh;
+#pragma omp simd
+      for (int c = 0; c < eh; ++c) ej[c] += fq * wq[c];
+    }
+#pragma omp simd
+    for (int c = 0; c < eh; ++c) ej[c] = ej[c] > 0.0f ? ej[c] : 0.0f;
+  }
+}
+
+void squared_distance_impl(const float* px, const float* py, int n, float x, float y, float* out) {
+#pragma omp simd
+  for (int i = 0; i < n; ++i) out[i] = (px[i] - x) * (px[i] - x) + (py[i] - y) * (py[i] - y);
+}
+
+// Bit k set when v[k] <= thr, for a block of up to 16 values.
+inline unsigned le_mask(const float* v, int nb, float thr) {
+  unsigned mask = 0;
+  if (nb == 16) {
+#pragma omp simd reduction(| : mask)
+    for (int k = 0; k < 16; ++k) mask |= (v[k] <= thr ? 1u : 0u) << k;
+  } else {
+    for (int k = 0; k < nb; ++k) mask |= (v[k] <= thr ? 1u : 0u) << k;
+  }
+  return mask;
+}
+
+// Bit k set when v[k] >= thr.
+inline unsigned ge_mask(const float* v, int nb, float thr) {
+  unsigned mask = 0;
+  if (nb == 16) {
+#pragma omp simd reduction(| : mask)
+    for (int k = 0; k < 16; ++k) mask |= (v[k] >= thr ? 1u : 0u) << k;
+  } else {
+    for (int k = 0; k < nb; ++k) mask |= (v[k] >= thr ? 1u : 0u) << k;
+  }
+  return mask;
+}
+
+int nearest_impl(const float* px, const float* py, int n, float x, float y, float r2, int cap,
+                 float* dist, float* best_d, std::int32_t* best_i) {
+  if (cap <= 0) return 0;
+  squared_distance_impl(px, py, n, x, y, dist);
+  int cnt = 0;
+  for (int b0 = 0; b0 < n; b0 += 16) {
+    const int nb = n - b0 < 16 ? n - b0 : 16;
+    // Candidates: within the radius and, once full, strictly nearer than the
+    // current last (equal distances keep the lower index already held).
+    unsigned mask = le_mask(dist + b0, nb, cnt == cap ? best_d[cap - 1] : r2);
+    while (mask != 0) {
+      const int k = __builtin_ctz(mask);
+      mask &= mask - 1;
+      const float d = dist[b0 + k];
+      if (cnt == cap && !(d < best_d[cap - 1])) continue;
+      int p = cnt < cap ? cnt++ : cap - 1;
+      while (p > 0 && d < best_d[p - 1]) {
+        best_d[p] = best_d[p - 1];
+        best_i[p] = best_i[p - 1];
+        --p;
+      }
+      best_d[p] = d;
+      best_i[p] = b0 + k;
+    }
+  }
+  return cnt;
+}
+
+inline float block_max16(const float* v) {
+#if defined(__AVX512F__)
+  return _mm512_reduce_max_ps(_mm512_loadu_ps(v));
+#else
+  float m[4] = {v[0], v[1], v[2], v[3]};
+  for (int k = 4; k < 16; k += 4) {
+    for (int j = 0; j < 4; ++j) m[j] = v[k + j] > m[j] ? v[k + j] : m[j];
+  }
+  const float a = m[0] > m[1] ? m[0] : m[1], b = m[2] > m[3] ? m[2] : m[3];
+  return a > b ? a : b;
+#endif
+}
+
+inline float block_max(const float* v, int n) {
+  return Eigen::Map<const Eigen::ArrayXf>(v, n).maxCoeff();
+}
+
+void select_impl(const SelectArgs& a) {
+  constexpr int kBlock = 16;
+  const int V = a.vocab;
+  const bool full = a.greedy || a.top_k <= 0 || a.top_k >= V;
+  const int K = full ? V : a.top_k;
+  float* val = a.scratch;                          // [K] top values, descending
+  std::int32_t* idx = a.index_scratch;             // [K]
+  float* w = a.scratch + 2 * (full ? 0 : K) + 16;  // [V] weights (full vocabulary)
+  for (int i = 0; i < a.n; ++i) {
+    if (a.active != nullptr && a.active[i] == 0) continue;
+    const float* l = a.logits + static_cast<long>(i) * a.ld;
+    int token = 0;
+    float ll = 0.0f;
+    if (full) {
+      const float mx = block_max(l, V);
+      int arg = 0;
+      while (l[arg] != mx) ++arg;  // first index of the maximum
+      MapArray wm(w, V);
+      wm = ((Eigen::Map<const Eigen::ArrayXf>(l, V) - mx) * a.inv_temperature).exp();
+      const float z = wm.sum();
+      token = arg;
+      const int forced = a.forced != nullptr ? a.forced[i] : -1;
+      if (forced >= 0) {
+        token = forced;
+      } else if (!a.greedy) {
+        const float target = a.uniforms[i] * z;
+        float acc = 0.0f;
+        token = V - 1;
+        for (int k = 0; k < V; ++k) {
+          acc += w[k];
+          if (target < acc) {
+            token = k;
+            break;
+          }
+        }
+      }
+      ll = (l[token] - mx) * a.inv_temperature - std::log(z);
+    } else {
+      // Running top-K, sorted descending; a strict comparison keeps the
+      // lower index first among equal logits. Whole blocks below the current
+      // K-th value are skipped with one vectorised maximum.
+      // Block maxima (vectorised), then the K blocks with the largest
+      // maxima (ties: lower block): every top-K logit lies in one of them
+      // (a logit in another block is preceded by the K blocks' maxima).
+      // The exact top-K is then taken over those blocks only.
+      const int nblk = (V + kBlock - 1) / kBlock;
+      float* bmax = val + 2 * K;     // [nblk]
+      float* bval = bmax + nblk;     // [K]
+      std::int32_t* bidx = idx + K;  // [K]
+      for (int b = 0; b < nblk; ++b) {
+        const int nb = V - b * kBlock < kBlock ? V - b * kBlock : kBlock;
+        bmax[b] = nb == kBlock ? block_max16(l + b * kBlock) : block_max(l + b * kBlock, nb);
+      }
+      // Insertion into a list sorted by (value desc, index asc).
+      auto insert = [](int cnt, int cap, float v, std::int32_t k, float* vals, std::int32_t* ids) {
+        if (cnt == cap && !(v > vals[cap - 1] || (v == vals[cap - 1] && k < ids[cap - 1])))
+          return cnt;
+        int p = cnt < cap ? cnt++ : cap - 1;
+        while (p > 0 && (v > vals[p - 1] || (v == vals[p - 1] && k < ids[p - 1]))) {
+          vals[p] = vals[p - 1];
+          ids[p] = ids[p - 1];
+          --p;
+        }
+        vals[p] = v;
+        ids[p] = k;
+        return cnt;
+      };
+      const int kb = K < nblk ? K : nblk;
+      int nbl = 0;
+      for (int b = 0; b < nblk; ++b) nbl = insert(nbl, kb, bmax[b], b, bval, bidx);
+      // The K block maxima are K logits >= bval[kb - 1], so no top-K logit
+      // is below it: a vectorised comparison leaves few candidates per block.
+      const float floor_v = nbl == K ? bval[K - 1] : -__builtin_inff();
+      int cnt = 0;
+      for (int c = 0; c < nbl; ++c) {
+        const int b0 = bidx[c] * kBlock;
+        const int nb = V - b0 < kBlock ? V - b0 : kBlock;
+        unsigned mask = ge_mask(l + b0, nb, floor_v);
+        while (mask != 0) {
+          const int k = __builtin_ctz(mask);
+          mask &= mask - 1;
+          cnt = insert(cnt, K, l[b0 + k], b0 + k, val, idx);
+        }
+      }
+      const float mx = val[0];
+      token = idx[0];
+      float* wk = val + K;
+      float z = 0.0f;
+      for (int p = 0; p < K; ++p) {
+        wk[p] = std::exp((val[p] - mx) * a.inv_temperature);
+        z += wk[p];
+      }
+      const int forced = a.forced != nullptr ? a.forced[i] : -1;
+      if (forced >= 0) {
+        bool inside = false;
+        for (int p = 0; p < K; ++p) inside = inside || idx[p] == forced;
+        a.tokens[i] = forced;
+        a.log_lik[i] =
+            inside ? (l[forced] - mx) * a.inv_temperature - std::log(z) : -__builtin_inff();
+        continue;
+      }
+      {
+        const float target = a.uniforms[i] * z;
+        float acc = 0.0f;
+        token = idx[K - 1];
+        for (int p = 0; p < K; ++p) {
+          acc += wk[p];
+          if (target < acc) {
+            token = idx[p];
+            break;
+          }
+        }
+      }
+      ll = (l[token] - mx) * a.inv_temperature - std::log(z);
+    }
+    a.tokens[i] = token;
+    a.log_lik[i] = ll;
+  }
+}
+
+constexpr DenseKernels make_dense_kernels(const char* isa) {
+  return DenseKernels{isa,         &linear_impl,      &layer_norm_impl,       &attention_impl,
+                      &gate_impl,  &edge_encode_impl, &squared_distance_impl, &nearest_impl,
+                      &select_impl};
+}
+
+}  // namespace
+}  // namespace aimppi::engine

@@ -1,0 +1,113 @@
+#include "planner/clustering.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace aimppi::detail {
+
+void KMeans::setup(int samples, int dims, int clusters) {
+  samples_ = samples;
+  dims_ = dims;
+  capacity_ = clusters;
+  features_.assign(static_cast<std::size_t>(samples) * dims, 0.0f);
+  centres_.assign(static_cast<std::size_t>(clusters) * dims, 0.0f);
+  sums_.assign(static_cast<std::size_t>(clusters) * dims, 0.0f);
+  min_d2_.assign(samples, 0.0f);
+  assign_.assign(samples, 0);
+  counts_.assign(clusters, 0);
+  medoid_.assign(clusters, 0);
+  order_.assign(samples, 0);
+  offset_.assign(clusters + 1, 0);
+  fill_.assign(clusters, 0);
+}
+
+float KMeans::distance2(int i, int c) const {
+  const float* f = &features_[static_cast<std::size_t>(i) * dims_];
+  const float* z = &centres_[static_cast<std::size_t>(c) * dims_];
+  float d2 = 0.0f;
+  for (int d = 0; d < dims_; ++d) {
+    const float e = f[d] - z[d];
+    d2 += e * e;
+  }
+  return d2;
+}
+
+void KMeans::cluster(const float* accel_rows, const float* steer_rows, int stride, int steps,
+                     float accel_scale, float steer_scale, int clusters, int iterations) {
+  const int k = std::clamp(clusters, 1, std::min(capacity_, samples_));
+  active_ = k;
+  // Sample-major scaled features: [a_0 .. a_{T-1}, r_0 .. r_{T-1}].
+  const float sa = accel_scale > 0.0f ? 1.0f / accel_scale : 1.0f;
+  const float sr = steer_scale > 0.0f ? 1.0f / steer_scale : 1.0f;
+  for (int t = 0; t < steps; ++t) {
+    const float* a = accel_rows + static_cast<std::size_t>(t) * stride;
+    const float* r = steer_rows + static_cast<std::size_t>(t) * stride;
+    for (int i = 0; i < samples_; ++i) {
+      float* f = &features_[static_cast<std::size_t>(i) * dims_];
+      f[t] = a[i] * sa;
+      f[steps + t] = r[i] * sr;
+    }
+  }
+  // Farthest-point initialisation from sample 0.
+  std::copy_n(&features_[0], dims_, &centres_[0]);
+  for (int i = 0; i < samples_; ++i) min_d2_[i] = distance2(i, 0);
+  for (int c = 1; c < k; ++c) {
+    int far = 0;
+    for (int i = 1; i < samples_; ++i) {
+      if (min_d2_[i] > min_d2_[far]) far = i;
+    }
+    std::copy_n(&features_[static_cast<std::size_t>(far) * dims_], dims_,
+                &centres_[static_cast<std::size_t>(c) * dims_]);
+    for (int i = 0; i < samples_; ++i) min_d2_[i] = std::min(min_d2_[i], distance2(i, c));
+  }
+  // Lloyd iterations; the last assignment stands.
+  for (int it = 0; it <= iterations; ++it) {
+    for (int i = 0; i < samples_; ++i) {
+      int best = 0;
+      float best_d2 = distance2(i, 0);
+      for (int c = 1; c < k; ++c) {
+        const float d2 = distance2(i, c);
+        if (d2 < best_d2) {
+          best_d2 = d2;
+          best = c;
+        }
+      }
+      assign_[i] = best;
+      min_d2_[i] = best_d2;
+    }
+    if (it == iterations) break;
+    std::fill(sums_.begin(), sums_.begin() + static_cast<std::size_t>(k) * dims_, 0.0f);
+    std::fill(counts_.begin(), counts_.begin() + k, 0);
+    for (int i = 0; i < samples_; ++i) {
+      const int c = assign_[i];
+      ++counts_[c];
+      const float* f = &features_[static_cast<std::size_t>(i) * dims_];
+      float* s = &sums_[static_cast<std::size_t>(c) * dims_];
+      for (int d = 0; d < dims_; ++d) s[d] += f[d];
+    }
+    for (int c = 0; c < k; ++c) {
+      if (counts_[c] == 0) continue;  // keeps its centre
+      const float inv = 1.0f / static_cast<float>(counts_[c]);
+      for (int d = 0; d < dims_; ++d) {
+        centres_[static_cast<std::size_t>(c) * dims_ + d] =
+            sums_[static_cast<std::size_t>(c) * dims_ + d] * inv;
+      }
+    }
+  }
+  // Members in index order, and the medoids.
+  std::fill(counts_.begin(), counts_.begin() + k, 0);
+  for (int i = 0; i < samples_; ++i) ++counts_[assign_[i]];
+  offset_[0] = 0;
+  for (int c = 0; c < k; ++c) offset_[c + 1] = offset_[c] + counts_[c];
+  for (int c = 0; c < k; ++c) {
+    fill_[c] = offset_[c];
+    medoid_[c] = -1;
+  }
+  for (int i = 0; i < samples_; ++i) {
+    const int c = assign_[i];
+    order_[fill_[c]++] = i;
+    if (medoid_[c] < 0 || min_d2_[i] < min_d2_[medoid_[c]]) medoid_[c] = i;
+  }
+}
+
+}  // namespace aimppi::detail

@@ -1,0 +1,621 @@
+#include "planner/interaction.hpp"
+
+#include <Random123/philox.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace aimppi::detail {
+
+namespace {
+
+constexpr int kHistoryTokens = 2;    // 1 s of history at the token level
+constexpr int kHistorySamples = 11;  // poses at -1.0, -0.9, ..., 0 s
+constexpr int kStepsPerToken = 5;
+
+bool uses_clusters(Method m) {
+  return m == Method::kOurs || m == Method::kUnimodal || m == Method::kPassive;
+}
+
+// Box centre of the ego from its rear-axle state.
+engine::Pose ego_box(const EgoState& s, double offset, const Point2& origin) {
+  return {static_cast<float>(s.x + offset * std::cos(s.heading) - origin.x),
+          static_cast<float>(s.y + offset * std::sin(s.heading) - origin.y),
+          static_cast<float>(s.heading)};
+}
+
+}  // namespace
+
+struct InteractionStage::Impl {
+  PlannerOptions opt;
+  Method method = Method::kOurs;
+  const engine::Model* model = nullptr;
+  const kernels::KernelTable* kernels = nullptr;
+  std::unique_ptr<engine::Vocabulary> vocab;
+  std::unique_ptr<engine::Sampler> sampler;
+  Status sampler_status;
+  KMeans kmeans;
+  kernels::RiskGeometry geometry;
+
+  int samples = 0, steps = 0, stride = 0, tokens = 0;
+  int groups = 0, units = 0, rollouts = 0, max_agents = 0;
+  int active = 0;  // groups predicted this cycle
+  int agents = 0;  // agents of the cycle, ego included
+  double center_offset = 0.0;
+
+  // Scene encoding.
+  std::vector<int> agent_index;                    // scene agent of predictor agent a >= 1
+  std::vector<std::int32_t> agent_id;              // [max_agents + 1]
+  std::vector<std::pair<double, int>> candidates;  // (distance, scene index)
+  std::vector<engine::Pose> trajectory;            // [11] scratch
+  std::vector<std::uint8_t> trajectory_valid;      // [11]
+  std::vector<int> token_scratch;
+  std::vector<engine::Pose> recon_scratch;
+  std::vector<std::uint8_t> valid_scratch;
+  std::vector<std::int32_t> history_tokens;  // [2, A]
+  std::vector<engine::Pose> history_poses;   // [2, A]
+  std::vector<std::uint8_t> history_valid;   // [2, A]
+  std::vector<engine::MapSegment> all_segments, segments;
+  std::vector<std::pair<float, int>> segment_order;
+  int segment_count = 0;
+  std::vector<engine::Pose> ego_plan;  // [groups, tokens]
+  std::uint64_t cycle = 0;
+
+  // Risk units: samples order[unit_begin[u] .. unit_end[u]) read group unit_grp[u].
+  std::vector<int> identity, unit_begin, unit_end, unit_grp;
+  const int* order = nullptr;
+
+  // Per-unit scratch (units run concurrently).
+  struct Scratch {
+    AlignedVector<float> ex, ey, ec, es, p, survival, cost;  // [samples]
+    AlignedVector<float> mx, my, mc, ms, mw, running;        // [rollouts]
+    AlignedVector<float> weights;                            // [agents, tokens, rollouts]
+  };
+  std::vector<Scratch> scratch;
+  Scratch diag;  // for diagnose()
+
+  void weights_for_group(int g, Scratch& s) const;
+  void gather_ego(const SampleView& v, int unit, int k, Scratch& s) const;
+  void mixture_at(int g, int a, int k, const Scratch& s, Scratch& m) const;
+  void monte_carlo(int g, int a, int k, int n, Scratch& s, std::uint32_t unit) const;
+  Status select_agents(const Scene& scene, const Point2& origin);
+  Status encode_map(const Scene& scene, const Point2& origin);
+};
+
+InteractionStage::InteractionStage() : impl_(std::make_unique<Impl>()) {}
+InteractionStage::~InteractionStage() = default;
+
+int InteractionStage::groups() const {
+  return impl_->groups;
+}
+int InteractionStage::units() const {
+  return impl_->units;
+}
+int InteractionStage::active_groups() const {
+  return impl_->active;
+}
+int InteractionStage::unit_group(int u) const {
+  return impl_->unit_grp[u];
+}
+const Status& InteractionStage::sampler_status() const {
+  return impl_->sampler_status;
+}
+double InteractionStage::counted_flops() const {
+  return impl_->sampler->counted_flops();
+}
+
+Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& model,
+                               const kernels::KernelTable& kernels, int stride, int threads) {
+  Impl& m = *impl_;
+  m.opt = o;
+  m.method = o.method;
+  m.model = &model;
+  m.kernels = &kernels;
+  m.samples = o.mppi.samples;
+  m.steps = o.mppi.steps;
+  m.stride = stride;
+  if (m.steps % kStepsPerToken != 0) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "mppi.steps = %d: must be a multiple of %d (0.5 s tokens) for method %s",
+                          m.steps, kStepsPerToken, std::string(to_string(o.method)).c_str());
+  }
+  if (std::abs(o.mppi.dt - 0.1) > 1e-9) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "mppi.dt = %g: the predictor works at 0.1 s steps", o.mppi.dt);
+  }
+  m.tokens = m.steps / kStepsPerToken;
+  const auto& p = o.prediction;
+  const bool clustered = uses_clusters(o.method);
+  m.groups = clustered ? std::min(p.clusters, m.samples) : 1;
+  m.units = std::min(p.clusters, m.samples);
+  m.rollouts = o.method == Method::kUnimodal ? 1 : p.rollouts;
+  m.max_agents = p.max_agents;
+  m.center_offset = o.vehicle.center_offset();
+
+  const auto& arch = model.arch();
+  m.vocab = std::make_unique<engine::Vocabulary>();
+  if (Status s =
+          engine::Vocabulary::create(model.weights().vocab_poses, arch.vocab, arch.token_box_length,
+                                     arch.token_box_width, m.vocab.get());
+      !s) {
+    return s;
+  }
+  engine::SamplerOptions so;
+  so.groups = m.groups;
+  so.rollouts = m.rollouts;
+  so.max_agents = m.max_agents + 1;
+  so.max_map_segments = p.max_map_segments;
+  so.history_steps = kHistoryTokens;
+  so.future_steps = m.tokens;
+  so.top_k = p.top_k;
+  so.temperature = static_cast<float>(p.temperature);
+  so.greedy = o.method == Method::kUnimodal;
+  so.ego = o.method == Method::kPredictThenPlan ? engine::EgoMode::kFree : engine::EgoMode::kForced;
+  so.workers = std::max(1, threads);
+  m.sampler = std::make_unique<engine::Sampler>(model, so);
+  if (!m.sampler->setup_status()) return m.sampler->setup_status();
+
+  m.kmeans.setup(m.samples, 2 * m.steps, m.groups);
+  const int a_cap = m.max_agents + 1;
+  m.agent_index.assign(a_cap, -1);
+  m.agent_id.assign(a_cap, 0);
+  m.candidates.reserve(4096);
+  m.trajectory.assign(kHistorySamples, {});
+  m.trajectory_valid.assign(kHistorySamples, 1);
+  m.token_scratch.assign(kHistoryTokens, 0);
+  m.recon_scratch.assign(kHistoryTokens, {});
+  m.valid_scratch.assign(kHistoryTokens, 0);
+  m.history_tokens.assign(kHistoryTokens * a_cap, 0);
+  m.history_poses.assign(kHistoryTokens * a_cap, {});
+  m.history_valid.assign(kHistoryTokens * a_cap, 0);
+  m.all_segments.assign(std::max(4 * p.max_map_segments, 4096), {});
+  m.segments.assign(p.max_map_segments, {});
+  m.segment_order.assign(m.all_segments.size(), {});
+  m.ego_plan.assign(static_cast<std::size_t>(m.groups) * m.tokens, {});
+  m.identity.resize(m.samples);
+  for (int i = 0; i < m.samples; ++i) m.identity[i] = i;
+  m.unit_begin.assign(m.units, 0);
+  m.unit_end.assign(m.units, 0);
+  m.unit_grp.assign(m.units, -1);
+
+  auto size_scratch = [&](Impl::Scratch& s, int n) {
+    for (auto* v : {&s.ex, &s.ey, &s.ec, &s.es, &s.p, &s.survival, &s.cost}) v->assign(n, 0.0f);
+    for (auto* v : {&s.mx, &s.my, &s.mc, &s.ms, &s.mw, &s.running}) v->assign(m.rollouts, 0.0f);
+    s.weights.assign(static_cast<std::size_t>(a_cap) * m.tokens * m.rollouts, 0.0f);
+  };
+  m.scratch.resize(m.units);
+  for (auto& s : m.scratch) size_scratch(s, m.samples);
+  size_scratch(m.diag, 1);
+
+  // Circle footprints: `circles` equal circles covering each box along its
+  // length (radius = half the diagonal of one slice).
+  auto cover = [](int n, double length, double width, double rear, float* offsets) {
+    const double slice = length / n;
+    for (int c = 0; c < n; ++c) offsets[c] = static_cast<float>(-rear + slice * (c + 0.5));
+    return static_cast<float>(0.5 * std::hypot(slice, width));
+  };
+  const int n = o.risk.circles;
+  m.geometry.ego_circles = n;
+  m.geometry.ego_radius =
+      cover(n, o.vehicle.length, o.vehicle.width, o.vehicle.rear_overhang, m.geometry.ego_offsets);
+  m.geometry.agent_circles = n;
+  // Agents: the nominal 4.8 m x 2.0 m box of the tokens, centred.
+  m.geometry.agent_radius = cover(n, arch.token_box_length, arch.token_box_width,
+                                  0.5 * arch.token_box_length, m.geometry.agent_offsets);
+  m.geometry.sigma = static_cast<float>(o.risk.sigma);
+  return Status::ok();
+}
+
+Status InteractionStage::Impl::select_agents(const Scene& scene, const Point2& origin) {
+  candidates.clear();
+  if (scene.agents.size() > candidates.capacity()) {
+    return Status::format(StatusCode::kOversizedInput, "scene.agents has %d agents: at most %d",
+                          static_cast<int>(scene.agents.size()),
+                          static_cast<int>(candidates.capacity()));
+  }
+  for (std::size_t i = 0; i < scene.agents.size(); ++i) {
+    const auto& a = scene.agents[i];
+    if (a.history.empty()) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "scene.agents[%d] (id %d) has no history: at least the current pose "
+                            "is needed",
+                            static_cast<int>(i), a.id);
+    }
+    for (std::size_t h = 0; h < a.history.size(); ++h) {
+      const auto& q = a.history[h];
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.heading) ||
+          !std::isfinite(q.speed)) {
+        return Status::format(StatusCode::kInvalidInput,
+                              "scene.agents[%d] (id %d).history[%d] is not finite",
+                              static_cast<int>(i), a.id, static_cast<int>(h));
+      }
+    }
+    const auto& now = a.history.back();
+    const double d = std::hypot(now.x - scene.ego.x, now.y - scene.ego.y);
+    if (d <= opt.prediction.agent_radius) {
+      candidates.emplace_back(d, static_cast<int>(i));
+    }
+  }
+  const int keep = std::min<int>(max_agents, static_cast<int>(candidates.size()));
+  std::partial_sort(candidates.begin(), candidates.begin() + keep, candidates.end());
+  agents = keep + 1;
+
+  // History of predictor agent a (0 = ego) as 11 poses at 0.1 s, extended
+  // backwards at constant speed and heading where the observation is shorter.
+  auto tokenize_agent = [&](int a) -> Status {
+    int count = 0;
+    if (Status s = engine::tokenize(*vocab, trajectory, trajectory_valid, 0, token_scratch,
+                                    recon_scratch, valid_scratch, &count);
+        !s) {
+      return s;
+    }
+    for (int t = 0; t < kHistoryTokens; ++t) {
+      const std::size_t at = static_cast<std::size_t>(t) * agents + a;
+      history_tokens[at] = t < count ? token_scratch[t] : 0;
+      history_poses[at] = t < count ? recon_scratch[t] : trajectory.back();
+      history_valid[at] = t < count ? valid_scratch[t] : 0;
+    }
+    return Status::ok();
+  };
+  auto fill = [&](auto pose_at, int available, double speed) {
+    // pose_at(j): j-th available pose from the newest (j = 0 current).
+    for (int j = 0; j < kHistorySamples; ++j) {
+      const int back = kHistorySamples - 1 - j;  // steps before now
+      if (back < available) {
+        trajectory[j] = pose_at(back);
+      } else {
+        const engine::Pose first = pose_at(available - 1);
+        const float dt = 0.1f * static_cast<float>(back - (available - 1));
+        trajectory[j] = {first.x - static_cast<float>(speed) * dt * std::cos(first.heading),
+                         first.y - static_cast<float>(speed) * dt * std::sin(first.heading),
+                         first.heading};
+      }
+    }
+  };
+  // The ego.
+  const auto& eh = scene.ego_history;
+  const int ego_avail = 1 + static_cast<int>(std::min<std::size_t>(eh.size(), kHistorySamples));
+  fill(
+      [&](int back) {
+        const EgoState& s = back == 0 ? scene.ego : eh[eh.size() - back];
+        return ego_box(s, center_offset, origin);
+      },
+      ego_avail, ego_avail > 1 ? eh[eh.size() - (ego_avail - 1)].speed : scene.ego.speed);
+  agent_id[0] = -1;
+  if (Status s = tokenize_agent(0); !s) return s;
+  for (int k = 0; k < keep; ++k) {
+    const auto& a = scene.agents[candidates[k].second];
+    const int avail = static_cast<int>(std::min<std::size_t>(a.history.size(), kHistorySamples));
+    const auto& h = a.history;
+    fill(
+        [&](int back) {
+          const AgentPose& q = h[h.size() - 1 - back];
+          return engine::Pose{static_cast<float>(q.x - origin.x),
+                              static_cast<float>(q.y - origin.y), static_cast<float>(q.heading)};
+        },
+        avail, h[h.size() - avail].speed);
+    agent_index[k + 1] = candidates[k].second;
+    agent_id[k + 1] = a.id;
+    if (Status s = tokenize_agent(k + 1); !s) return s;
+  }
+  return Status::ok();
+}
+
+Status InteractionStage::Impl::encode_map(const Scene& scene, const Point2& origin) {
+  if (scene.map == nullptr || scene.map->lanes.empty()) {
+    return Status(StatusCode::kEmptyInput,
+                  "scene.map is empty: the interaction-aware methods need the lanes");
+  }
+  int count = 0;
+  if (Status s = engine::segment_map(*scene.map, origin.x, origin.y, all_segments, &count); !s) {
+    return s;
+  }
+  // The nearest segments to the ego (middle points), within the radius.
+  const float r2 = static_cast<float>(opt.prediction.map_radius * opt.prediction.map_radius);
+  int n = 0;
+  for (int i = 0; i < count; ++i) {
+    const auto& sg = all_segments[i];
+    const float d2 = sg.mid_x * sg.mid_x + sg.mid_y * sg.mid_y;
+    if (d2 <= r2) segment_order[n++] = {d2, i};
+  }
+  const int keep = std::min<int>(n, static_cast<int>(segments.size()));
+  std::partial_sort(segment_order.begin(), segment_order.begin() + keep, segment_order.begin() + n);
+  for (int i = 0; i < keep; ++i) segments[i] = all_segments[segment_order[i].second];
+  segment_count = keep;
+  return Status::ok();
+}
+
+Status InteractionStage::prepare(const Scene& scene, const Point2& origin) {
+  Impl& m = *impl_;
+  if (Status s = m.encode_map(scene, origin); !s) return s;
+  if (Status s = m.select_agents(scene, origin); !s) return s;
+  ++m.cycle;
+  return Status::ok();
+}
+
+Status InteractionStage::cluster(const SampleView& v, int active_clusters) {
+  Impl& m = *impl_;
+  const bool clustered = uses_clusters(m.method);
+  auto plan_of = [&](int g, int sample) {
+    for (int t = 0; t < m.tokens; ++t) {
+      const std::size_t k = static_cast<std::size_t>((t + 1) * kStepsPerToken) * v.stride + sample;
+      const float h = v.heading[k];
+      m.ego_plan[static_cast<std::size_t>(g) * m.tokens + t] = {
+          v.x[k] + static_cast<float>(m.center_offset) * std::cos(h),
+          v.y[k] + static_cast<float>(m.center_offset) * std::sin(h), h};
+    }
+  };
+  if (clustered) {
+    m.kmeans.cluster(v.accel, v.steering_rate, v.stride, v.steps,
+                     static_cast<float>(m.opt.mppi.noise_accel_std),
+                     static_cast<float>(m.opt.mppi.noise_steering_rate_std),
+                     std::clamp(active_clusters, 1, m.groups), m.opt.prediction.kmeans_iterations);
+    m.active = m.kmeans.clusters();
+    for (int g = 0; g < m.groups; ++g) {
+      const int med = g < m.active ? m.kmeans.medoid(g) : -1;
+      plan_of(g, med >= 0 ? med : 0);
+    }
+    m.order = m.kmeans.order();
+    for (int u = 0; u < m.units; ++u) {
+      const bool live = u < m.active && m.kmeans.size(u) > 0;
+      m.unit_begin[u] = live ? m.kmeans.begin(u) : 0;
+      m.unit_end[u] = live ? m.kmeans.end(u) : 0;
+      m.unit_grp[u] = live ? u : -1;
+    }
+  } else {
+    // One group shared by every sample: baseline 2 conditions on the warm
+    // start (sample 0 is the unperturbed shifted previous optimum),
+    // baseline 1 lets the model roll the ego out itself.
+    m.active = 1;
+    plan_of(0, 0);
+    m.order = m.identity.data();
+    for (int u = 0; u < m.units; ++u) {
+      m.unit_begin[u] = static_cast<int>(static_cast<long>(m.samples) * u / m.units);
+      m.unit_end[u] = static_cast<int>(static_cast<long>(m.samples) * (u + 1) / m.units);
+      m.unit_grp[u] = 0;
+    }
+  }
+  engine::SamplerInput in;
+  in.agents = m.agents;
+  const std::size_t h = static_cast<std::size_t>(kHistoryTokens) * m.agents;
+  in.history_tokens = {m.history_tokens.data(), h};
+  in.history_poses = {m.history_poses.data(), h};
+  in.history_valid = {m.history_valid.data(), h};
+  in.map = {m.segments.data(), static_cast<std::size_t>(m.segment_count)};
+  in.ego_plan = {m.ego_plan.data(), m.ego_plan.size()};
+  in.seed = m.opt.mppi.seed;
+  in.cycle = m.cycle;
+  m.sampler_status = m.sampler->prepare(in);
+  return m.sampler_status;
+}
+
+void InteractionStage::predict(int group) {
+  Impl& m = *impl_;
+  if (group >= m.active || !m.sampler_status) return;
+  const Status s = m.sampler->run_group(group);
+  (void)s;  // errors are reported by prepare(); run_group only repeats them
+}
+
+void mixture_weights(const float* log_lik, int tokens, int rollouts, bool frozen, float* running,
+                     float* weights) {
+  std::fill(running, running + rollouts, 0.0f);
+  for (int t = 0; t < tokens; ++t) {
+    float* w = weights + static_cast<std::size_t>(t) * rollouts;
+    if (frozen && t > 0) {
+      std::copy_n(w - rollouts, rollouts, w);
+      continue;
+    }
+    float top = -std::numeric_limits<float>::infinity();
+    for (int b = 0; b < rollouts; ++b) {
+      running[b] += log_lik[static_cast<std::size_t>(t) * rollouts + b];
+      top = std::max(top, running[b]);
+    }
+    float sum = 0.0f;
+    for (int b = 0; b < rollouts; ++b) {
+      w[b] = std::isfinite(top) ? std::exp(running[b] - top) : 1.0f;
+      sum += w[b];
+    }
+    for (int b = 0; b < rollouts; ++b) w[b] /= sum;
+  }
+}
+
+// Mixture weights of every agent of group g into s.weights [agents, tokens, rollouts].
+void InteractionStage::Impl::weights_for_group(int g, Scratch& s) const {
+  const auto& out = sampler->output();
+  for (int a = 1; a < agents; ++a) {
+    mixture_weights(&out.log_lik[out.token_index(g, a, 0, 0)], tokens, rollouts,
+                    method == Method::kPassive, s.running.data(),
+                    &s.weights[static_cast<std::size_t>(a) * tokens * rollouts]);
+  }
+}
+
+void InteractionStage::Impl::gather_ego(const SampleView& v, int unit, int k, Scratch& s) const {
+  const int b = unit_begin[unit], e = unit_end[unit];
+  const std::size_t row = static_cast<std::size_t>(k) * v.stride;
+  for (int j = b; j < e; ++j) {
+    const int i = order[j];
+    s.ex[j - b] = v.x[row + i];
+    s.ey[j - b] = v.y[row + i];
+    s.ec[j - b] = std::cos(v.heading[row + i]);
+    s.es[j - b] = std::sin(v.heading[row + i]);
+  }
+}
+
+// The mixture of agent a at 0.1 s step k (1-based) of group g into m.
+void InteractionStage::Impl::mixture_at(int g, int a, int k, const Scratch& s, Scratch& m) const {
+  const auto& out = sampler->output();
+  const std::size_t at = out.pose_index(g, a, k - 1, 0);
+  const float* w =
+      &s.weights[(static_cast<std::size_t>(a) * tokens + (k - 1) / kStepsPerToken) * rollouts];
+  for (int b = 0; b < rollouts; ++b) {
+    m.mx[b] = out.x[at + b];
+    m.my[b] = out.y[at + b];
+    m.mc[b] = std::cos(out.heading[at + b]);
+    m.ms[b] = std::sin(out.heading[at + b]);
+    m.mw[b] = w[b];
+  }
+}
+
+// Monte Carlo alternative: draws of the agent's position from its mixture
+// (Philox, keyed by cycle, unit, agent and step), each tested against the
+// exact union of pair disks of every sample.
+void InteractionStage::Impl::monte_carlo(int g, int a, int k, int n, Scratch& s,
+                                         std::uint32_t unit) const {
+  using Philox = r123::Philox4x32;
+  const int draws = opt.risk.mc_draws;
+  const float r = geometry.ego_radius + geometry.agent_radius, r2 = r * r;
+  for (int i = 0; i < n; ++i) s.p[i] = 0.0f;
+  Philox::key_type key = {
+      {static_cast<std::uint32_t>(opt.mppi.seed), static_cast<std::uint32_t>(opt.mppi.seed >> 32)}};
+  for (int d = 0; d < draws; ++d) {
+    Philox::ctr_type ctr = {{static_cast<std::uint32_t>(d),
+                             static_cast<std::uint32_t>((unit << 16) ^ (a << 8) ^ k),
+                             static_cast<std::uint32_t>(cycle), 0x6d63u}};
+    const auto bits = Philox()(ctr, key);
+    const float u0 = static_cast<float>(bits[0] >> 8) * 0x1p-24f;
+    int b = 0;
+    float acc = s.mw[0];
+    while (b + 1 < rollouts && u0 >= acc) acc += s.mw[++b];
+    const float u1 = (static_cast<float>(bits[1] >> 8) + 1.0f) * 0x1p-24f;
+    const float u2 = static_cast<float>(bits[2] >> 8) * 0x1p-24f;
+    const float rad = geometry.sigma * std::sqrt(-2.0f * std::log(u1));
+    const float px = s.mx[b] + rad * std::cos(6.2831853f * u2);
+    const float py = s.my[b] + rad * std::sin(6.2831853f * u2);
+    for (int i = 0; i < n; ++i) {
+      bool hit = false;
+      for (int c = 0; c < geometry.agent_circles && !hit; ++c) {
+        const float ax = px + geometry.agent_offsets[c] * s.mc[b];
+        const float ay = py + geometry.agent_offsets[c] * s.ms[b];
+        for (int e = 0; e < geometry.ego_circles && !hit; ++e) {
+          const float dx = ax - (s.ex[i] + geometry.ego_offsets[e] * s.ec[i]);
+          const float dy = ay - (s.ey[i] + geometry.ego_offsets[e] * s.es[i]);
+          hit = dx * dx + dy * dy <= r2;
+        }
+      }
+      s.p[i] += hit ? 1.0f : 0.0f;
+    }
+  }
+  const float inv = 1.0f / static_cast<float>(draws);
+  for (int i = 0; i < n; ++i) {
+    s.p[i] *= inv;
+    s.survival[i] *= 1.0f - s.p[i];
+  }
+}
+
+void InteractionStage::risk(int unit, const SampleView& v, float* risk_cost) {
+  Impl& m = *impl_;
+  const int g = m.unit_grp[unit];
+  if (g < 0 || g >= m.active || !m.sampler_status) return;
+  Impl::Scratch& s = m.scratch[unit];
+  const int n = m.unit_end[unit] - m.unit_begin[unit];
+  if (n <= 0) return;
+  m.weights_for_group(g, s);
+  const float w_soft = static_cast<float>(m.opt.risk.w_soft);
+  const float w_hard = static_cast<float>(m.opt.risk.w_hard);
+  const float delta = static_cast<float>(m.opt.risk.threshold);
+  const bool mc = m.opt.risk.estimator == RiskEstimator::kMonteCarlo;
+  const auto& sim = m.sampler->output().simulated;
+  for (int i = 0; i < n; ++i) s.cost[i] = 0.0f;
+  for (int k = 1; k <= m.steps; ++k) {
+    m.gather_ego(v, unit, k, s);
+    for (int i = 0; i < n; ++i) s.survival[i] = 1.0f;
+    for (int a = 1; a < m.agents; ++a) {
+      if (!sim[a]) continue;
+      m.mixture_at(g, a, k, s, s);
+      if (mc) {
+        m.monte_carlo(g, a, k, n, s, static_cast<std::uint32_t>(unit));
+      } else {
+        m.kernels->mixture_risk(m.geometry, s.ex.data(), s.ey.data(), s.ec.data(), s.es.data(), n,
+                                s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
+                                m.rollouts, s.p.data(), s.survival.data());
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      const float p = 1.0f - s.survival[i];
+      s.cost[i] += w_soft * p + (p > delta ? w_hard : 0.0f);
+    }
+  }
+  for (int j = 0; j < n; ++j) risk_cost[m.order[m.unit_begin[unit] + j]] += s.cost[j];
+}
+
+void InteractionStage::diagnose(const float* px, const float* py, const float* ph,
+                                const float* weights, int samples, Diagnostics& d) {
+  Impl& m = *impl_;
+  d.clusters = m.active;
+  d.counted_flops = m.sampler->counted_flops();
+  d.intent_count = 0;
+  std::fill(d.collision_profile.begin(), d.collision_profile.end(), 0.0);
+  if (!m.sampler_status) return;
+  // The group carrying the most importance weight.
+  int best = 0;
+  if (uses_clusters(m.method)) {
+    double best_mass = -1.0;
+    for (int g = 0; g < m.active; ++g) {
+      double mass = 0.0;
+      for (int j = m.kmeans.begin(g); j < m.kmeans.end(g); ++j) mass += weights[m.order[j]];
+      if (mass > best_mass) {
+        best_mass = mass;
+        best = g;
+      }
+    }
+  }
+  (void)samples;
+  Impl::Scratch& s = m.diag;
+  m.weights_for_group(best, s);
+  const auto& out = m.sampler->output();
+  // Collision profile of the plan itself.
+  for (int k = 1; k <= m.steps; ++k) {
+    s.ex[0] = px[k];
+    s.ey[0] = py[k];
+    s.ec[0] = std::cos(ph[k]);
+    s.es[0] = std::sin(ph[k]);
+    s.survival[0] = 1.0f;
+    for (int a = 1; a < m.agents; ++a) {
+      if (!out.simulated[a]) continue;
+      m.mixture_at(best, a, k, s, s);
+      m.kernels->mixture_risk(m.geometry, s.ex.data(), s.ey.data(), s.ec.data(), s.es.data(), 1,
+                              s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
+                              m.rollouts, s.p.data(), s.survival.data());
+    }
+    d.collision_profile[k - 1] = 1.0 - s.survival[0];
+  }
+  // Intents: in each rollout, the nearest approach between the plan's and
+  // the agent's paths (any two times); within reach, the one that gets
+  // there first passes first.
+  const float reach = m.geometry.ego_radius + m.geometry.agent_radius;
+  const float off = static_cast<float>(m.center_offset);
+  for (int a = 1; a < m.agents; ++a) {
+    AgentIntent in;
+    in.id = m.agent_id[a];
+    const float* w_final =
+        &s.weights[(static_cast<std::size_t>(a) * m.tokens + (m.tokens - 1)) * m.rollouts];
+    for (int b = 0; b < m.rollouts; ++b) {
+      float best_d2 = std::numeric_limits<float>::infinity();
+      int ke = 0, ka = 0;
+      for (int i = 0; i <= m.steps; ++i) {
+        const float ex = px[i] + off * std::cos(ph[i]), ey = py[i] + off * std::sin(ph[i]);
+        for (int j = 0; j < 5 * m.tokens; ++j) {
+          const std::size_t at = out.pose_index(best, a, j, b);
+          const float dx = out.x[at] - ex, dy = out.y[at] - ey;
+          const float d2 = dx * dx + dy * dy;
+          if (d2 < best_d2) {
+            best_d2 = d2;
+            ke = i;
+            ka = j + 1;
+          }
+        }
+      }
+      if (best_d2 > reach * reach) {
+        in.p_no_conflict += w_final[b];
+      } else if (ke <= ka) {
+        in.p_yield += w_final[b];
+      } else {
+        in.p_proceed += w_final[b];
+      }
+    }
+    d.intents[d.intent_count++] = in;
+  }
+}
+
+}  // namespace aimppi::detail

@@ -1,0 +1,287 @@
+// Every compiled dense-kernel variant against plain-loop references on
+// seeded random inputs, including edge sizes and the chunked products.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "engine/dense.hpp"
+
+namespace aimppi::engine {
+namespace {
+
+std::vector<float> rnd(std::size_t n, std::mt19937& g, float s = 1.0f) {
+  std::uniform_real_distribution<float> u(-s, s);
+  std::vector<float> v(n);
+  for (float& x : v) x = u(g);
+  return v;
+}
+
+class Dense : public ::testing::TestWithParam<const DenseKernels*> {};
+
+TEST_P(Dense, Linear) {
+  const DenseKernels& k = *GetParam();
+  std::mt19937 g(1);
+  const int shapes[][3] = {{0, 4, 4},      {1, 1, 1},      {1, 64, 512}, {17, 3, 64},
+                           {144, 64, 256}, {400, 128, 64}, {31, 500, 7}};
+  for (const auto& s : shapes) {
+    const int n = s[0], in = s[1], out = s[2], ldx = in + 3, ldy = out + 5;
+    const auto x = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldx, g);
+    const auto w = rnd(static_cast<std::size_t>(out) * in, g, 0.3f);
+    const auto b = rnd(out, g);
+    for (LinearMode mode : {LinearMode::kSet, LinearMode::kSetRelu, LinearMode::kAdd}) {
+      auto y = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldy, g);
+      const auto y0 = y;
+      k.linear(x.data(), ldx, n, in, w.data(), b.data(), out, y.data(), ldy, mode);
+      for (int i = 0; i < n; ++i) {
+        for (int o = 0; o < out; ++o) {
+          double r = b[o];
+          for (int c = 0; c < in; ++c) r += static_cast<double>(x[i * ldx + c]) * w[o * in + c];
+          if (mode == LinearMode::kAdd) r += y0[i * ldy + o];
+          if (mode == LinearMode::kSetRelu) r = std::max(0.0, r);
+          ASSERT_NEAR(y[i * ldy + o], r, 1e-4 * (1.0 + std::sqrt(in)))
+              << n << "x" << in << "x" << out;
+        }
+        for (int o = out; o < ldy; ++o)
+          ASSERT_EQ(y[i * ldy + o], y0[i * ldy + o]);  // padding untouched
+      }
+    }
+  }
+}
+
+TEST_P(Dense, LayerNormAndGate) {
+  const DenseKernels& k = *GetParam();
+  std::mt19937 g(2);
+  for (int d : {1, 7, 16, 64, 100}) {
+    const int n = 5;
+    const auto x = rnd(n * d, g, 3.0f), gm = rnd(d, g), bt = rnd(d, g);
+    std::vector<float> y(n * d);
+    k.layer_norm(x.data(), d, n, d, gm.data(), bt.data(), y.data(), d);
+    for (int i = 0; i < n; ++i) {
+      double m = 0, v = 0;
+      for (int c = 0; c < d; ++c) m += x[i * d + c];
+      m /= d;
+      for (int c = 0; c < d; ++c) v += (x[i * d + c] - m) * (x[i * d + c] - m);
+      v /= d;
+      for (int c = 0; c < d; ++c) {
+        ASSERT_NEAR(y[i * d + c], (x[i * d + c] - m) / std::sqrt(v + 1e-5) * gm[c] + bt[c], 1e-4);
+      }
+    }
+    auto z = rnd(n * d, g, 30.0f);
+    const auto z0 = z, a = rnd(n * d, g);
+    k.gate(z.data(), d, a.data(), d, n, d);
+    for (int i = 0; i < n * d; ++i) ASSERT_NEAR(z[i], a[i] / (1.0 + std::exp(-z0[i])), 1e-6);
+  }
+}
+
+// Attention with per-edge key/value projection, as the spec writes it.
+TEST_P(Dense, AttentionMatchesDirectFormula) {
+  const DenseKernels& k = *GetParam();
+  std::mt19937 g(3);
+  for (auto [H, dh, eh] : {std::tuple{4, 16, 16}, std::tuple{2, 8, 5}, std::tuple{1, 3, 16}}) {
+    const int d = H * dh, n = 23, S = 40, maxs = 7, ld_kv = d + 2;
+    const auto q = rnd(n * d, g), keys = rnd(S * ld_kv, g), vals = rnd(S * ld_kv, g);
+    const auto e = rnd(n * maxs * eh, g), wke = rnd(d * eh, g, 0.5f), wve = rnd(d * eh, g, 0.5f);
+    std::vector<std::int32_t> src(n * maxs), cnt(n);
+    std::uniform_int_distribution<int> us(0, S - 1), uc(0, maxs);
+    for (int i = 0; i < n; ++i) {
+      cnt[i] = i == 0 ? 0 : uc(g);
+      for (int j = 0; j < maxs; ++j) src[i * maxs + j] = us(g);
+    }
+    std::vector<float> ke_wt(H * eh * dh);
+    for (int r = 0; r < d; ++r) {
+      for (int c = 0; c < eh; ++c) ke_wt[((r / dh) * eh + c) * dh + r % dh] = wke[r * eh + c];
+    }
+    std::vector<float> agg(n * d, 99.0f), qe(n * H * eh), eb(n * H * eh),
+        scratch(attention_scratch_floats(H, maxs));
+    AttentionArgs a;
+    a.n = n;
+    a.heads = H;
+    a.head_dim = dh;
+    a.edge_hidden = eh;
+    a.max_sources = maxs;
+    a.q = q.data();
+    a.ld_q = d;
+    a.keys = keys.data();
+    a.values = vals.data();
+    a.ld_kv = ld_kv;
+    a.sources = src.data();
+    a.counts = cnt.data();
+    a.edges = e.data();
+    a.ke_wt = ke_wt.data();
+    a.ve_w = wve.data();
+    a.agg = agg.data();
+    a.ld_agg = d;
+    a.qe = qe.data();
+    a.ebar = eb.data();
+    a.scratch = scratch.data();
+    k.attention(a);
+    for (int i = 0; i < n; ++i) {
+      std::vector<double> ref(d, 0.0);
+      for (int h = 0; h < H; ++h) {
+        std::vector<double> s(cnt[i]);
+        std::vector<std::vector<double>> v(cnt[i], std::vector<double>(dh));
+        for (int j = 0; j < cnt[i]; ++j) {
+          const int sj = src[i * maxs + j];
+          const float* ej = &e[(i * maxs + j) * eh];
+          double dotp = 0;
+          for (int r = h * dh; r < (h + 1) * dh; ++r) {
+            double kr = keys[sj * ld_kv + r], vr = vals[sj * ld_kv + r];
+            for (int c = 0; c < eh; ++c)
+              kr += wke[r * eh + c] * ej[c], vr += wve[r * eh + c] * ej[c];
+            dotp += q[i * d + r] * kr;
+            v[j][r - h * dh] = vr;
+          }
+          s[j] = dotp / std::sqrt(static_cast<double>(dh));
+        }
+        if (cnt[i] == 0) continue;
+        const double mx = *std::max_element(s.begin(), s.end());
+        double z = 0;
+        for (double& x : s) z += (x = std::exp(x - mx));
+        for (int j = 0; j < cnt[i]; ++j) {
+          for (int r = 0; r < dh; ++r) ref[h * dh + r] += s[j] / z * v[j][r];
+        }
+      }
+      for (int r = 0; r < d; ++r) ASSERT_NEAR(agg[i * d + r], ref[r], 2e-5) << "row " << i;
+    }
+  }
+}
+
+TEST_P(Dense, SelectTopKGreedyForced) {
+  const DenseKernels& k = *GetParam();
+  std::mt19937 g(4);
+  for (int V : {1, 5, 16, 33, 512}) {
+    for (int top : {0, 1, 3, 8}) {
+      const int n = 9;
+      auto l = rnd(n * V, g, 4.0f);
+      l[3 * V + V / 2] = l[3 * V];  // a tie
+      const auto u = rnd(n, g, 0.5f);
+      std::vector<float> uni(n);
+      for (int i = 0; i < n; ++i) uni[i] = u[i] + 0.5f;
+      for (bool greedy : {false, true}) {
+        std::vector<std::int32_t> tok(n, -7), idx(select_scratch_ints(top)), forced(n, -1);
+        std::vector<float> ll(n), scratch(select_scratch_floats(V, top));
+        std::vector<std::uint8_t> active(n, 1);
+        active[2] = 0;
+        forced[4] = V - 1;
+        SelectArgs a;
+        a.n = n;
+        a.vocab = V;
+        a.top_k = top;
+        a.inv_temperature = 1.0f / 0.7f;
+        a.greedy = greedy;
+        a.logits = l.data();
+        a.ld = V;
+        a.uniforms = uni.data();
+        a.active = active.data();
+        a.forced = forced.data();
+        a.tokens = tok.data();
+        a.log_lik = ll.data();
+        a.scratch = scratch.data();
+        a.index_scratch = idx.data();
+        k.select(a);
+        EXPECT_EQ(tok[2], -7);
+        for (int i = 0; i < n; ++i) {
+          if (i == 2) continue;
+          const float* li = &l[i * V];
+          std::vector<int> order(V);
+          std::iota(order.begin(), order.end(), 0);
+          std::stable_sort(order.begin(), order.end(), [&](int p, int q) { return li[p] > li[q]; });
+          const bool full = greedy || top == 0 || top >= V;
+          const int K = full ? V : top;
+          std::vector<int> cand(order.begin(), order.begin() + K);
+          if (full) std::sort(cand.begin(), cand.end());  // increasing index
+          double z = 0;
+          for (int c : cand) z += std::exp((li[c] - li[order[0]]) / 0.7);
+          int expect = order[0];
+          if (i == 4) {
+            expect = V - 1;
+          } else if (!greedy) {
+            double acc = 0;
+            expect = cand.back();
+            for (int c : cand) {
+              acc += std::exp((li[c] - li[order[0]]) / 0.7);
+              if (uni[i] * z < acc) {
+                expect = c;
+                break;
+              }
+            }
+          }
+          EXPECT_EQ(tok[i], expect) << "V " << V << " top " << top << " row " << i;
+          const bool inside = std::find(cand.begin(), cand.end(), tok[i]) != cand.end();
+          if (inside) {
+            EXPECT_NEAR(ll[i], (li[tok[i]] - li[order[0]]) / 0.7 - std::log(z), 1e-4);
+          } else {
+            EXPECT_TRUE(std::isinf(ll[i]) && ll[i] < 0);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_P(Dense, EdgeEncodeAndDistance) {
+  const DenseKernels& k = *GetParam();
+  std::mt19937 g(5);
+  for (int eh : {1, 16, 21}) {
+    const int m = 11;
+    const auto f = rnd(m * 6, g), wt = rnd(6 * eh, g), b = rnd(eh, g);
+    std::vector<float> e(m * eh);
+    k.edge_encode(f.data(), m, wt.data(), b.data(), eh, e.data());
+    for (int j = 0; j < m; ++j) {
+      for (int c = 0; c < eh; ++c) {
+        double r = b[c];
+        for (int q = 0; q < 6; ++q) r += f[j * 6 + q] * wt[q * eh + c];
+        ASSERT_NEAR(e[j * eh + c], std::max(0.0, r), 1e-5);
+      }
+    }
+  }
+  const auto px = rnd(37, g, 50.0f), py = rnd(37, g, 50.0f);
+  std::vector<float> out(37);
+  k.squared_distance(px.data(), py.data(), 37, 1.5f, -2.0f, out.data());
+  for (int i = 0; i < 37; ++i) {
+    ASSERT_NEAR(out[i], (px[i] - 1.5f) * (px[i] - 1.5f) + (py[i] + 2.0f) * (py[i] + 2.0f), 1e-2);
+  }
+}
+
+TEST_P(Dense, Nearest) {
+  const DenseKernels& k = *GetParam();
+  std::mt19937 g(6);
+  for (int n : {0, 1, 15, 16, 17, 200}) {
+    for (int cap : {1, 3, 8}) {
+      auto px = rnd(std::max(n, 1), g, 30.0f), py = rnd(std::max(n, 1), g, 30.0f);
+      if (n > 5) px[5] = px[2], py[5] = py[2];  // a tie
+      std::vector<float> dist(std::max(n, 1)), bd(cap);
+      std::vector<std::int32_t> bi(cap);
+      const float r2 = 400.0f;
+      const int cnt = k.nearest(px.data(), py.data(), n, 1.0f, 2.0f, r2, cap, dist.data(),
+                                bd.data(), bi.data());
+      std::vector<std::pair<float, int>> ref;
+      for (int i = 0; i < n; ++i) {
+        const float d = (px[i] - 1.0f) * (px[i] - 1.0f) + (py[i] - 2.0f) * (py[i] - 2.0f);
+        if (d <= r2) ref.push_back({d, i});
+      }
+      std::stable_sort(ref.begin(), ref.end(), [](auto& a, auto& b) { return a.first < b.first; });
+      ASSERT_EQ(cnt, std::min<int>(cap, ref.size())) << n << " " << cap;
+      for (int c = 0; c < cnt; ++c) EXPECT_EQ(bi[c], ref[c].second);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa, Dense, ::testing::ValuesIn(usable_dense_kernels()),
+                         [](const ::testing::TestParamInfo<const DenseKernels*>& p) {
+                           return std::string(p.param->isa);
+                         });
+
+TEST(DenseDispatch, FindsVariants) {
+  EXPECT_NE(find_dense_kernels("baseline"), nullptr);
+  EXPECT_EQ(find_dense_kernels("nonsense"), nullptr);
+  EXPECT_STREQ(usable_dense_kernels().front()->isa, "baseline");
+  EXPECT_EQ(&best_dense_kernels(), usable_dense_kernels().back());
+}
+
+}  // namespace
+}  // namespace aimppi::engine

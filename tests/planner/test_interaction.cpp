@@ -1,0 +1,142 @@
+// The interaction-aware planner with the shipped predictor: every method
+// runs, plans are bit-identical with 1 and 2 threads, no allocation per
+// cycle, bad scenes give a status and a braking fallback, the budget
+// degrades as documented.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "aimppi/aimppi.hpp"
+#include "planner/road_scene.hpp"
+
+namespace aimppi {
+namespace {
+
+PlannerOptions options(Method method, int threads) {
+  PlannerOptions o;
+  o.method = method;
+  o.prediction.model_path = testing::kModel;
+  o.mppi.samples = 256;
+  o.prediction.clusters = 4;
+  o.prediction.rollouts = 8;
+  o.execution.threads = threads;
+  o.execution.chunk_samples = 64;
+  return o;
+}
+
+TEST(Interaction, EveryMethodRuns) {
+  for (Method m : {Method::kOurs, Method::kPredictThenPlan, Method::kRecedingHorizon,
+                   Method::kUnimodal, Method::kPassive}) {
+    Planner planner(options(m, 2));
+    ASSERT_TRUE(planner.setup_status().is_ok())
+        << to_string(m) << ": " << planner.setup_status().message();
+    testing::Road road;
+    for (int c = 0; c < 3; ++c) {
+      const Plan& p = planner.plan(road.scene);
+      ASSERT_FALSE(p.fallback) << to_string(m) << ": " << p.status.message();
+      EXPECT_EQ(p.diagnostics.intent_count, 2) << to_string(m);
+      EXPECT_EQ(p.diagnostics.collision_profile.size(), 40u);
+      EXPECT_GT(p.diagnostics.counted_flops, 0.0);
+      for (int a = 0; a < p.diagnostics.intent_count; ++a) {
+        const auto& in = p.diagnostics.intents[a];
+        EXPECT_NEAR(in.p_yield + in.p_proceed + in.p_no_conflict, 1.0, 1e-4) << to_string(m);
+      }
+      const bool shared = m == Method::kPredictThenPlan || m == Method::kRecedingHorizon;
+      EXPECT_EQ(p.diagnostics.clusters, shared ? 1 : 4) << to_string(m);
+      road.scene.ego = step_bicycle(planner.options().vehicle, road.scene.ego, p.controls[0], 0.1);
+    }
+  }
+}
+
+TEST(Interaction, BitIdenticalWithOneAndTwoThreads) {
+  for (Method m : {Method::kOurs, Method::kPredictThenPlan}) {
+    std::vector<Control> runs[2];
+    std::vector<double> profiles[2];
+    for (int threads : {1, 2}) {
+      Planner planner(options(m, threads));
+      testing::Road road;
+      for (int c = 0; c < 6; ++c) {
+        const Plan& p = planner.plan(road.scene);
+        ASSERT_FALSE(p.fallback) << p.status.message();
+        runs[threads - 1].insert(runs[threads - 1].end(), p.controls.begin(), p.controls.end());
+        profiles[threads - 1].insert(profiles[threads - 1].end(),
+                                     p.diagnostics.collision_profile.begin(),
+                                     p.diagnostics.collision_profile.end());
+        road.scene.ego =
+            step_bicycle(planner.options().vehicle, road.scene.ego, p.controls[0], 0.1);
+      }
+    }
+    ASSERT_EQ(runs[0].size(), runs[1].size());
+    EXPECT_EQ(std::memcmp(runs[0].data(), runs[1].data(), runs[0].size() * sizeof(Control)), 0)
+        << to_string(m);
+    EXPECT_EQ(profiles[0], profiles[1]) << to_string(m);
+  }
+}
+
+TEST(Interaction, BadScenesGiveAStatusAndABrakingPlan) {
+  Planner planner(options(Method::kOurs, 2));
+  ASSERT_TRUE(planner.setup_status().is_ok());
+  {
+    testing::Road road;
+    road.scene.agents[1].history.clear();
+    const Plan& p = planner.plan(road.scene);
+    EXPECT_TRUE(p.fallback);
+    EXPECT_EQ(p.status.code(), StatusCode::kInvalidInput);
+    EXPECT_NE(std::string(p.status.message()).find("no history"), std::string::npos);
+    EXPECT_LT(p.controls[0].accel, 0.0);
+  }
+  {
+    testing::Road road;
+    road.scene.agents[0].history[5].y = NAN;
+    const Plan& p = planner.plan(road.scene);
+    EXPECT_TRUE(p.fallback);
+    EXPECT_EQ(p.status.code(), StatusCode::kInvalidInput);
+  }
+  {
+    testing::Road road;
+    road.scene.map = nullptr;
+    const Plan& p = planner.plan(road.scene);
+    EXPECT_TRUE(p.fallback);
+    EXPECT_EQ(p.status.code(), StatusCode::kEmptyInput);
+  }
+  {
+    testing::Road road;  // recovers
+    EXPECT_FALSE(planner.plan(road.scene).fallback);
+  }
+}
+
+TEST(Interaction, MissingOrBrokenModelIsAModelError) {
+  PlannerOptions o = options(Method::kOurs, 1);
+  o.prediction.model_path = "/nonexistent/garpm.safetensors";
+  Planner missing(o);
+  EXPECT_EQ(missing.setup_status().code(), StatusCode::kIoError);
+  testing::Road road;
+  const Plan& p = missing.plan(road.scene);
+  EXPECT_TRUE(p.fallback);
+  o.prediction.model_path = "";
+  Planner empty(o);
+  EXPECT_EQ(empty.setup_status().code(), StatusCode::kInvalidOption);
+  EXPECT_NE(std::string(empty.setup_status().message()).find("prediction.model_path"),
+            std::string::npos);
+}
+
+TEST(Interaction, TinyBudgetDegradesToOneCluster) {
+  PlannerOptions o = options(Method::kOurs, 1);
+  o.budget.cycle_ms = 0.001;
+  Planner planner(o);
+  testing::Road road;
+  const Plan& first = planner.plan(road.scene);  // no cost estimate yet: all clusters
+  EXPECT_FALSE(first.degraded);
+  EXPECT_EQ(first.diagnostics.clusters, 4);
+  const Plan& p = planner.plan(road.scene);
+  EXPECT_TRUE(p.degraded);
+  EXPECT_FALSE(p.fallback);
+  EXPECT_EQ(p.status.code(), StatusCode::kBudgetExceeded);
+  EXPECT_EQ(p.diagnostics.clusters, 1);
+}
+
+}  // namespace
+}  // namespace aimppi
