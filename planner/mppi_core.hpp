@@ -64,6 +64,7 @@ class MppiCore {
     return steer_[static_cast<std::size_t>(k) * stride_ + i];
   }
   float sample_cost(int i) const { return total_[i]; }
+  float sample_risk(int i) const { return risk_[i]; }
   float sample_weight(int i) const { return weights_[i]; }
   int samples() const { return samples_; }
   int steps() const { return steps_; }

@@ -5,11 +5,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "aimppi/aimppi.hpp"
+#include "engine/model_weights.hpp"
+#include "kernels/kernels.hpp"
+#include "planner/interaction.hpp"
+#include "planner/mppi_core.hpp"
 #include "planner/road_scene.hpp"
 
 namespace aimppi {
@@ -140,3 +145,56 @@ TEST(Interaction, TinyBudgetDegradesToOneCluster) {
 
 }  // namespace
 }  // namespace aimppi
+
+namespace aimppi::detail {
+namespace {
+
+// The Monte Carlo estimator against the analytic one, stage by stage on the
+// same samples and rollouts: per-sample risk costs agree closely (the
+// analytic union rule is a lower bound, Monte Carlo has sampling noise).
+TEST(Interaction, MonteCarloAgreesWithTheAnalyticRisk) {
+  std::vector<float> risk[2];
+  for (int e = 0; e < 2; ++e) {
+    PlannerOptions o;
+    o.method = Method::kOurs;
+    o.prediction.model_path = testing::kModel;
+    o.mppi.samples = 128;
+    o.prediction.clusters = 2;
+    o.prediction.rollouts = 8;
+    o.risk.estimator = e == 0 ? RiskEstimator::kAnalytic : RiskEstimator::kMonteCarlo;
+    o.risk.mc_draws = 4096;
+    engine::Model model;
+    ASSERT_TRUE(engine::Model::load(o.prediction.model_path, &model).is_ok());
+    InteractionStage ia;
+    ASSERT_TRUE(ia.setup(o, model, kernels::best_kernels(), 128, 1).is_ok());
+    MppiCore core;
+    core.setup(o, kernels::best_kernels(), &ia);
+    testing::Road road;
+    // An agent drifting close beside the ego: partial collision probabilities.
+    for (auto& p : road.scene.agents[0].history) {
+      p.y = -0.6;
+      p.x -= 10.0;
+    }
+    ASSERT_TRUE(core.prepare(road.scene).is_ok());
+    for (int c = 0; c < core.chunk_count(); ++c) core.run_chunk(c);
+    ASSERT_TRUE(core.cluster(2).is_ok());
+    for (int g = 0; g < ia.groups(); ++g) core.predict(g);
+    for (int u = 0; u < ia.units(); ++u) core.risk(u);
+    for (int i = 0; i < 128; ++i) risk[e].push_back(core.sample_risk(i));
+  }
+  double sum_a = 0, sum_m = 0, sum_diff = 0;
+  for (int i = 0; i < 128; ++i) {
+    sum_a += risk[0][i];
+    sum_m += risk[1][i];
+    sum_diff += std::abs(risk[0][i] - risk[1][i]);
+  }
+  ASSERT_GT(sum_a, 1.0) << "the scene must carry risk";
+  EXPECT_LT(sum_diff / sum_m, 0.25) << "analytic " << sum_a << ", Monte Carlo " << sum_m;
+  std::printf(
+      "risk cost summed over 128 samples: analytic %.1f, Monte Carlo %.1f, mean |diff| "
+      "%.1f%% of Monte Carlo\n",
+      sum_a, sum_m, 100.0 * sum_diff / sum_m);
+}
+
+}  // namespace
+}  // namespace aimppi::detail
