@@ -144,10 +144,12 @@ int bench(const Args& args) {
     j["agents"] = static_cast<int>(w.scene.agents.size());
     j["predictor_flops"] = flop;
     j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
-    j["gemm_gflops_per_s_one_core"] = gemm;
+    j["gemm_gflops_per_s_one_core_baseline_isa"] = gemm;
     t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
       << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
-      << threads << " thread(s); Eigen GEMM on one core: " << gemm << " GFLOP/s\n";
+      << threads
+      << " thread(s); Eigen GEMM on one core (this program is built for the baseline ISA, SSE2): "
+      << gemm << " GFLOP/s\n";
   }
   emit(args, j, t.str());
   return 0;

@@ -161,7 +161,7 @@ void BM_TorchReference(benchmark::State& state) {
   const std::string cmd =
       std::string("cd " AIMPPI_SOURCE_DIR "/python && ") +
       "env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE " +
-      (std::getenv("AIMPPI_PYTHON") ? std::getenv("AIMPPI_PYTHON") : "python3") +
+      (std::getenv("AIMPPI_PYTHON") ? std::getenv("AIMPPI_PYTHON") : "/usr/bin/python3") +
       " bench_torch_engine.py --threads " + std::to_string(threads) + " --repeat 5";
   double ms = -1.0;
   if (std::FILE* p = popen(cmd.c_str(), "r")) {
