@@ -10,64 +10,11 @@
 #include <cstring>
 
 #include "aimppi/aimppi.hpp"
+#include "alloc_counter.hpp"
 #include "planner/road_scene.hpp"
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define AIMPPI_COUNTING 0
-#else
-#define AIMPPI_COUNTING 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-inline void count() {
-  if (g_counting.load(std::memory_order_relaxed)) {
-    g_allocations.fetch_add(1);
-    // Debugging aid: AIMPPI_TRAP_ALLOC=1 under gdb stops at the allocation.
-    if (std::getenv("AIMPPI_TRAP_ALLOC") != nullptr) __builtin_trap();
-  }
-}
-}  // namespace
-
-#if AIMPPI_COUNTING
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-
-void* malloc(size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(size_t a, size_t b) {
-  count();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void free(void* p) {
-  __libc_free(p);
-}
-void* memalign(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, size_t a, size_t n) {
-  count();
-  *out = __libc_memalign(a, n);
-  return *out ? 0 : ENOMEM;
-}
-}
-#endif
+using aimppi::testing::g_allocations;
+using aimppi::testing::g_counting;
 
 namespace aimppi {
 namespace {
