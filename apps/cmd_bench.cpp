@@ -1,8 +1,8 @@
 // `aimppi bench`: times planning cycles on a workload of DESIGN.md §6 and
 // reports the median and 99th percentile in milliseconds, the time per
 // stage, the predictor's counted FLOPs, the achieved rate and, measured in
-// the same run, the machine's float matrix-product rate (Eigen GEMM).
-#include <Eigen/Dense>
+// the same run, the machine's float matrix-product rate (the engine's
+// dispatched Eigen product on one core).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +13,7 @@
 
 #include "aimppi/aimppi.hpp"
 #include "commands.hpp"
+#include "engine/dense.hpp"
 #include "planner_args.hpp"
 #include "workloads.hpp"
 
@@ -26,21 +27,32 @@ double quantile(std::vector<double> v, double q) {
   return v[i];
 }
 
-// Single-thread float GEMM rate (GFLOP/s) of Eigen at a size like the
-// predictor's batched products (rows = rollouts x agents), best of 5.
-double gemm_gflops() {
-  const int n = 1152, k = 64, m = 64;
-  Eigen::MatrixXf a = Eigen::MatrixXf::Random(n, k), b = Eigen::MatrixXf::Random(k, m);
-  Eigen::MatrixXf c(n, m);
+// Single-thread float matrix-product rate (GFLOP/s) of the engine's dense
+// kernels (Eigen, dispatched to the CPU's widest instruction set) at the
+// predictor's batched shape: rows = 128 rollouts x 9 agents, 64 -> 256
+// (the stacked query/key/value/gate projection). Best of 5.
+double gemm_gflops(const char** isa) {
+  const engine::DenseKernels& k = engine::best_dense_kernels();
+  *isa = k.isa;
+  const int n = 1152, in = 64, out = 256;
+  std::vector<float> x(static_cast<std::size_t>(n) * in), w(static_cast<std::size_t>(out) * in),
+      y(static_cast<std::size_t>(n) * out);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    x[i] = static_cast<float>((i * 7919) % 200) * 0.01f - 1.0f;
+  for (std::size_t i = 0; i < w.size(); ++i)
+    w[i] = static_cast<float>((i * 104729) % 200) * 0.01f - 1.0f;
   double best = 0.0;
   for (int rep = 0; rep < 5; ++rep) {
-    const int iters = 200;
+    const int iters = 50;
     const auto t0 = std::chrono::steady_clock::now();
-    for (int i = 0; i < iters; ++i) c.noalias() = a * b;
+    for (int i = 0; i < iters; ++i) {
+      k.linear(x.data(), in, n, in, w.data(), nullptr, out, y.data(), out,
+               engine::LinearMode::kSet);
+    }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    best = std::max(best, 2.0 * n * k * m * iters / s / 1e9);
+    best = std::max(best, 2.0 * n * in * out * iters / s / 1e9);
   }
-  volatile float sink = c(0, 0);
+  volatile float sink = y[0];
   (void)sink;
   return best;
 }
@@ -103,7 +115,8 @@ int bench(const Args& args) {
       w.scene = std::move(again.scene);
     }
   }
-  const double gemm = opt.method == Method::kTrackingOnly ? 0.0 : gemm_gflops();
+  const char* gemm_isa = "";
+  const double gemm = opt.method == Method::kTrackingOnly ? 0.0 : gemm_gflops(&gemm_isa);
   const double median = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
   const double steps = static_cast<double>(opt.mppi.samples) * opt.mppi.steps;
   const double rate = steps / (median * 1e-3);
@@ -144,12 +157,12 @@ int bench(const Args& args) {
     j["agents"] = static_cast<int>(w.scene.agents.size());
     j["predictor_flops"] = flop;
     j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
-    j["gemm_gflops_per_s_one_core_baseline_isa"] = gemm;
+    j["gemm_gflops_per_s_one_core"] = gemm;
+    j["gemm_isa"] = gemm_isa;
     t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
       << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
-      << threads
-      << " thread(s); Eigen GEMM on one core (this program is built for the baseline ISA, SSE2): "
-      << gemm << " GFLOP/s\n";
+      << threads << " thread(s); matrix product on one core (" << gemm_isa << "): " << gemm
+      << " GFLOP/s\n";
   }
   emit(args, j, t.str());
   return 0;

@@ -56,7 +56,7 @@ class Cli(unittest.TestCase):
         j = json.loads(r.stdout)
         self.assertEqual(j["workload"], "W-ref")
         self.assertEqual(j["samples"], 1024)
-        for key in ("median_ms", "p99_ms", "predictor_flops", "gemm_gflops_per_s_one_core_baseline_isa"):
+        for key in ("median_ms", "p99_ms", "predictor_flops", "gemm_gflops_per_s_one_core"):
             self.assertGreater(j[key], 0.0)
         for stage in ("rollout", "cluster", "predict", "risk", "update"):
             self.assertIn(stage, j["stage_median_ms"])
