@@ -36,7 +36,7 @@
 
 #include "aimppi/status.hpp"
 #include "engine/safetensors.hpp"
-#include "planner/aligned.hpp"
+#include "kernels/aligned.hpp"
 
 namespace aimppi::engine {
 

@@ -22,7 +22,7 @@
 #include "engine/map_tokens.hpp"
 #include "engine/model_weights.hpp"
 #include "engine/tokens.hpp"
-#include "planner/aligned.hpp"
+#include "kernels/aligned.hpp"
 
 namespace aimppi::engine {
 

@@ -31,8 +31,8 @@
 #include "engine/model_weights.hpp"
 #include "engine/sampler.hpp"
 #include "engine/tokens.hpp"
+#include "kernels/aligned.hpp"
 #include "kernels/kernels.hpp"
-#include "planner/aligned.hpp"
 #include "planner/clustering.hpp"
 
 namespace aimppi::detail {

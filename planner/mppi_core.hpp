@@ -21,8 +21,8 @@
 #include "aimppi/options.hpp"
 #include "aimppi/plan.hpp"
 #include "aimppi/types.hpp"
+#include "kernels/aligned.hpp"
 #include "kernels/kernels.hpp"
-#include "planner/aligned.hpp"
 #include "planner/interaction.hpp"
 #include "planner/route.hpp"
 

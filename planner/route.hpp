@@ -9,8 +9,8 @@
 
 #include "aimppi/status.hpp"
 #include "aimppi/types.hpp"
+#include "kernels/aligned.hpp"
 #include "kernels/kernels.hpp"
-#include "planner/aligned.hpp"
 
 namespace aimppi::detail {
 

@@ -1,4 +1,5 @@
-// 64-byte aligned float storage for the planner's structure-of-arrays buffers.
+// 64-byte aligned storage for the structure-of-arrays buffers of the kernels,
+// the engine and the planner.
 #pragma once
 
 #include <cstddef>
