@@ -14,5 +14,6 @@ int run_scenario(const Args& args);
 int gen_data(const Args& args);
 // `aimppi bench`: the planning-cycle benchmark.
 int bench(const Args& args);
+int eval(const Args& args);
 
 }  // namespace aimppi::cli

@@ -23,6 +23,8 @@ commands:
               --out DIR --episodes N
   bench     the planning-cycle benchmark
               --workload NAME   tracking (default)
+  eval      the paper's evaluation: scenarios x methods x 20 runs, tables
+              --out DIR         resumable output folder (aimppi eval --help)
   help      this text
 
 common options:
@@ -50,13 +52,14 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    const Args args = Args::parse(argc, argv, 2, {"json", "help", "quiet"});
+    const Args args = Args::parse(argc, argv, 2, {"json", "help", "quiet", "no-logs", "no-shadow"});
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");
       return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);
     }
     if (cmd == "gen-data") return gen_data(args);
     if (cmd == "bench") return bench(args);
+    if (cmd == "eval") return eval(args);
     std::cerr << "aimppi: unknown command '" << cmd << "' (see aimppi --help)\n";
     return 2;
   } catch (const UsageError& e) {

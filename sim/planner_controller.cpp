@@ -3,17 +3,26 @@
 #include <algorithm>
 #include <sstream>
 
+#include "aimppi/sim/agent.hpp"
 #include "aimppi/sim/random.hpp"
 
 namespace aimppi::sim {
 
 PlannerController::PlannerController(const PlannerOptions& options) : options_(options) {}
+PlannerController::PlannerController(const PlannerOptions& options, const PlannerOptions& shadow)
+    : options_(options), has_shadow_(true), shadow_options_(shadow) {}
 PlannerController::~PlannerController() = default;
 
 std::vector<std::string> PlannerController::report_channels() const {
-  return {"fallback",     "min_cost",  "mean_cost", "effective_sample_size",
-          "cost_total",   "cost_risk", "plan_ms",   "degraded",
-          "intent_agent", "p_yield",   "p_proceed", "risk_max"};
+  std::vector<std::string> names = {
+      "fallback",     "min_cost",  "mean_cost", "effective_sample_size",
+      "cost_total",   "cost_risk", "plan_ms",   "degraded",
+      "intent_agent", "p_yield",   "p_proceed", "risk_max"};
+  if (has_shadow_) {
+    names.emplace_back("shadow_p_yield");
+    names.emplace_back("shadow_p_proceed");
+  }
+  return names;
 }
 
 int PlannerController::plan_points() const {
@@ -29,6 +38,13 @@ Status PlannerController::reset(const EgoTask& task, std::uint64_t seed) {
   // random streams) start afresh, which keeps episodes reproducible.
   planner_ = std::make_unique<Planner>(opt);
   if (!planner_->setup_status()) return planner_->setup_status();
+  if (has_shadow_) {
+    PlannerOptions sh = shadow_options_;
+    sh.vehicle = task.vehicle;
+    sh.mppi.seed = mix_seed(shadow_options_.mppi.seed ^ 0x5ad0u, seed);
+    shadow_ = std::make_unique<Planner>(sh);
+    if (!shadow_->setup_status()) return shadow_->setup_status();
+  }
   scene_ = Scene{};
   has_ego_ = false;
   scene_.map = task.map;
@@ -48,6 +64,18 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
   has_ego_ = true;
   scene_.agents.clear();
   if (obs.agents != nullptr) scene_.agents = *obs.agents;
+  // The scene has no static obstacles of its own: the end of a lane (a
+  // barrier) is given to the planner as a vehicle standing still, which the
+  // predictor keeps standing and the risk cost avoids.
+  for (std::size_t b = 0; b < task_.barriers.size(); ++b) {
+    const Box& box = task_.barriers[b];
+    AgentTrack t;
+    t.id = kBarrierId0 - static_cast<std::int32_t>(b);
+    t.length = box.length;
+    t.width = box.width;
+    t.history.assign(21, AgentPose{box.x, box.y, box.heading, 0.0});
+    scene_.agents.push_back(std::move(t));
+  }
   const Plan& plan = planner_->plan(scene_);
   // A fallback plan is still a safe control (it brakes); only a plan without
   // controls is an error.
@@ -81,6 +109,21 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
                     focus >= 0 ? d.intents[focus].p_yield : 0.0,
                     focus >= 0 ? d.intents[focus].p_proceed : 0.0,
                     risk_max};
+  if (has_shadow_) {
+    // The shadow plans on the same scene; only its beliefs are kept.
+    const Plan& sp = shadow_->plan(scene_);
+    double sy = 0.0, sp_proceed = 0.0;
+    if (focus >= 0) {
+      for (int a = 0; a < sp.diagnostics.intent_count; ++a) {
+        if (sp.diagnostics.intents[a].id == d.intents[focus].id) {
+          sy = sp.diagnostics.intents[a].p_yield;
+          sp_proceed = sp.diagnostics.intents[a].p_proceed;
+        }
+      }
+    }
+    report->values.push_back(sy);
+    report->values.push_back(sp_proceed);
+  }
   report->plan.clear();
   for (const auto& s : plan.trajectory) report->plan.push_back({s.x, s.y});
   return Status::ok();

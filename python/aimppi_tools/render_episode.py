@@ -51,6 +51,24 @@ def render(ep, out_path, snapshots=5):
     height = float(np.clip(10.0 / max(ratio, 1e-6), 4.0, 9.0))
     width = float(np.clip(height * ratio + 1.5, 6.0, 14.0))
     fig, ax = plt.subplots(figsize=(width, height), dpi=110)
+    draw_episode(ax, ep, snapshots)
+    m = ep.meta
+    met = m.get("metrics", {})
+    coop = ", ".join("%.2f" % c for c in ep.agent_coop)
+    title = "%s, policy %s, seed %s: %s" % (m["scenario"], m["policy"], m["seed"],
+                                            m["termination"])
+    if met:
+        title += " | v=%.2f m/s, task %s" % (met.get("mean_velocity", float("nan")),
+                                            "done" if met.get("task_done") else "not done")
+    ax.set_title(title + "\ncooperativeness " + coop, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out_path)
+    plt.close(fig)
+
+
+def draw_episode(ax, ep, snapshots=5, legend=True, colorbar=True):
+    """Lanes, barriers, boxes at `snapshots` instants, the ego's path by time."""
+    lo, hi = interaction_extent(ep)
     for _, _, width, pts in ep.lanes():
         ax.plot(pts[:, 0], pts[:, 1], color="#bbbbbb", lw=0.8, ls="--", zorder=1)
         if len(pts) >= 2:
@@ -85,7 +103,8 @@ def render(ep, out_path, snapshots=5):
     for i in range(ep.num_agents):
         ax.plot(ep.agents[:, i, 0], ep.agents[:, i, 1], color="#999999", lw=0.5, zorder=2)
     sc = ax.scatter(ep.ego_box[:, 0], ep.ego_box[:, 1], c=ep.time, cmap="viridis", s=6, zorder=6)
-    fig.colorbar(sc, ax=ax, label="time [s]", fraction=0.03)
+    if colorbar:
+        ax.figure.colorbar(sc, ax=ax, label="time [s]", fraction=0.03)
     if hasattr(ep, "plans") and ep.plans.shape[0] > 0:
         k = idx[len(idx) // 2]
         ax.plot(ep.plans[k, :, 0], ep.plans[k, :, 1], color="#e377c2", lw=1.2, zorder=6,
@@ -94,24 +113,13 @@ def render(ep, out_path, snapshots=5):
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
-    m = ep.meta
-    met = m.get("metrics", {})
-    coop = ", ".join("%.2f" % c for c in ep.agent_coop)
-    title = "%s, policy %s, seed %s: %s" % (m["scenario"], m["policy"], m["seed"],
-                                            m["termination"])
-    if met:
-        title += " | v=%.2f m/s, task %s" % (met.get("mean_velocity", float("nan")),
-                                            "done" if met.get("task_done") else "not done")
-    ax.set_title(title + "\ncooperativeness " + coop, fontsize=9)
-    handles = [Polygon(np.zeros((3, 2)), fc=c, ec="k", label=n)
-               for c, n in zip(MODE_COLOURS, MODE_NAMES)]
-    handles.append(Polygon(np.zeros((3, 2)), fc="#9467bd", ec="k", label="ego"))
-    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.8)
+    if legend:
+        handles = [Polygon(np.zeros((3, 2)), fc=c, ec="k", label=n)
+                   for c, n in zip(MODE_COLOURS, MODE_NAMES)]
+        handles.append(Polygon(np.zeros((3, 2)), fc="#9467bd", ec="k", label="ego"))
+        ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.8)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    fig.tight_layout()
-    fig.savefig(out_path)
-    plt.close(fig)
 
 
 def main(argv):

@@ -6,3 +6,12 @@ if(TARGET aimppi_cli)
                    $<TARGET_FILE:aimppi_cli> ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(cli_checks PROPERTIES LABELS cli TIMEOUT 300)
 endif()
+
+# A smoke of `aimppi eval` (2 scenarios x 2 methods x 2 runs), its resume and
+# its figures.
+if(TARGET aimppi_cli)
+  add_test(NAME eval_smoke
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_eval.py
+                   $<TARGET_FILE:aimppi_cli> ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(eval_smoke PROPERTIES LABELS cli TIMEOUT 1200)
+endif()

@@ -9,6 +9,12 @@
 // plan (intent_agent: its id, -1 if none) with its p_yield and p_proceed, and
 // risk_max, the plan's largest per-step joint collision probability; plus the
 // planned trajectory's rear-axle positions (plan_points() = horizon + 1).
+//
+// An optional *shadow* planner sees the same scenes but never drives; its
+// intent probabilities for the same agent are reported as shadow_p_yield and
+// shadow_p_proceed. With a baseline-1 shadow (the predictor not conditioned on
+// the ego) this puts the ego-conditioned and the unconditioned model's beliefs
+// side by side over one closed-loop run.
 // Thread-safety: as aimppi::Planner (one episode at a time).
 #pragma once
 
@@ -26,6 +32,8 @@ class PlannerController final : public EgoController {
   // the planner's model is the simulated ego; options.mppi.seed is mixed with
   // the episode seed.
   explicit PlannerController(const PlannerOptions& options = PlannerOptions());
+  // With a shadow planner (see above); shadow.vehicle and seed as for options.
+  PlannerController(const PlannerOptions& options, const PlannerOptions& shadow);
   ~PlannerController() override;
 
   std::string name() const override { return "planner"; }
@@ -38,6 +46,9 @@ class PlannerController final : public EgoController {
  private:
   PlannerOptions options_;
   std::unique_ptr<Planner> planner_;
+  bool has_shadow_ = false;
+  PlannerOptions shadow_options_;
+  std::unique_ptr<Planner> shadow_;
   EgoTask task_;
   Scene scene_;
   bool has_ego_ = false;

@@ -1,0 +1,344 @@
+// `aimppi eval`: the paper's evaluation. Every scenario's standard run set x
+// every method, episodes in parallel over worker threads (each episode's
+// planner on one thread), one JSON line per finished run appended to
+// OUT/runs.jsonl (so an interrupted evaluation resumes where it stopped),
+// per-scenario tables in the paper's format, mean (std), in OUT/tables.md and
+// OUT/summary.json.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "aimppi/sim/episode.hpp"
+#include "aimppi/sim/metrics.hpp"
+#include "aimppi/sim/planner_controller.hpp"
+#include "commands.hpp"
+#include "eval_tables.hpp"
+#include "planner_args.hpp"
+
+namespace aimppi::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kEvalHelp = R"(usage: aimppi eval --out DIR [options]
+
+Runs every scenario's standard run set (seeds BASE + i, every agent's
+cooperativeness c_i = 1 - i/(runs-1)) with every method, episodes in parallel,
+and writes per-scenario tables in the paper's format (docs/evaluation.md).
+  --out DIR          output folder: runs.jsonl (one record per run), eval.json
+                     (the settings), tables.md, summary.json, logs/ (.npz);
+                     an existing folder with the same settings is resumed
+  --scenarios LIST   default adjacent-merge,onramp-merge,left-turn
+  --methods LIST     default ours,b1,b2,b3,b4 (also: tracking)
+  --runs N           runs per scenario (default 20)
+  --base-seed N      first seed (default 1000: the reported sets; tuning used
+                     other seeds, see docs/evaluation.md)
+  --config-dir DIR   scenario overrides: DIR/<scenario>.json when present
+                     (default: scenarios/eval of the source tree)
+  --jobs N           episodes at a time (default: all cores)
+  --no-logs          do not keep the episode logs
+  --no-shadow        do not run the unconditioned (b1) shadow beside ours
+  --samples M --clusters C --rollouts B --model FILE --budget-ms X
+                     planner settings (defaults as `aimppi run`); --threads
+                     sets the planner threads per episode (default 1)
+  --json             print summary.json instead of the tables
+)";
+
+struct Task {
+  sim::ScenarioConfig config;
+  std::string scenario;
+  std::string method;
+  int run = 0;
+};
+
+std::string task_key(const std::string& scenario, const std::string& method, std::uint64_t seed) {
+  return scenario + "/" + method + "/" + std::to_string(seed);
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+nlohmann::json num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json metrics_json(const sim::Metrics& m) {
+  return {{"mean_velocity", m.mean_velocity},
+          {"task_done", m.task_done},
+          {"task_time", num(m.task_time)},
+          {"gap_after_merge", num(m.gap_after_merge)},
+          {"target_vehicle", m.target_vehicle},
+          {"collision", m.collision},
+          {"collision_time", num(m.collision_time)},
+          {"deadlock", m.deadlock},
+          {"deadlock_reason", std::string(sim::to_string(m.deadlock_reason))},
+          {"max_stopped_time", m.max_stopped_time},
+          {"travelled_distance", m.travelled_distance},
+          {"duration", m.duration},
+          {"termination", std::string(sim::to_string(m.termination))}};
+}
+
+// Mean and maximum of one logged channel, and how many steps it was nonzero.
+struct ChannelStats {
+  double mean = 0.0, max = 0.0;
+  int nonzero = 0;
+};
+ChannelStats channel_stats(const sim::EpisodeLog& log, const std::string& name) {
+  ChannelStats s;
+  const auto& names = log.report_channels;
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end() || log.num_steps == 0) return s;
+  const std::size_t c = static_cast<std::size_t>(it - names.begin());
+  const std::size_t n = names.size();
+  int count = 0;
+  for (int k = 0; k + 1 < log.num_steps; ++k) {
+    const double v = log.reports[static_cast<std::size_t>(k) * n + c];
+    if (!std::isfinite(v)) continue;
+    s.mean += v;
+    s.max = std::max(s.max, v);
+    s.nonzero += v != 0.0;
+    ++count;
+  }
+  if (count > 0) s.mean /= count;
+  return s;
+}
+
+std::string format_duration(double seconds) {
+  const int s = static_cast<int>(seconds + 0.5);
+  std::ostringstream o;
+  if (s >= 3600) o << s / 3600 << "h";
+  if (s >= 60) o << (s / 60) % 60 << "m";
+  o << s % 60 << "s";
+  return o.str();
+}
+
+}  // namespace
+
+int eval(const Args& args) {
+  if (args.flag("help")) {
+    std::cout << kEvalHelp;
+    return 0;
+  }
+  std::vector<std::string> known = {"out",       "scenarios", "methods",    "runs",
+                                    "base-seed", "jobs",      "config-dir", "no-logs",
+                                    "no-shadow", "json",      "help"};
+  known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
+  args.reject_unknown(known);
+  if (!args.has("out")) throw UsageError{"--out DIR is required"};
+  const fs::path out = args.get_string("out", "");
+  const auto scenarios =
+      args.get_list("scenarios", {"adjacent-merge", "onramp-merge", "left-turn"});
+  const auto methods = args.get_list("methods", {"ours", "b1", "b2", "b3", "b4"});
+  const int runs = static_cast<int>(args.get_int("runs", 20, 1, 1000));
+  const auto base_seed = static_cast<std::uint64_t>(args.get_int("base-seed", 1000, 0, 1LL << 40));
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs = static_cast<int>(args.get_int("jobs", cores, 1, 256));
+  const bool keep_logs = !args.flag("no-logs");
+  const bool shadow = !args.flag("no-shadow");
+  const fs::path config_dir =
+      args.get_string("config-dir", (fs::path(AIMPPI_SOURCE_DIR) / "scenarios" / "eval").string());
+
+  // Planner settings shared by every method; the method varies per task.
+  PlannerOptions base = planner_options(args);
+  if (!args.has("threads")) base.execution.threads = 1;
+  for (const auto& m : methods) {
+    Method parsed;
+    if (!parse_method(m, &parsed)) {
+      throw UsageError{"--methods: '" + m + "' must be tracking, ours, b1, b2, b3 or b4"};
+    }
+  }
+
+  // The tasks, and the settings that make two evaluations the same.
+  std::vector<Task> tasks;
+  nlohmann::json settings = {{"runs", runs},
+                             {"base_seed", base_seed},
+                             {"samples", base.mppi.samples},
+                             {"clusters", base.prediction.clusters},
+                             {"rollouts", base.prediction.rollouts},
+                             {"budget_ms", base.budget.cycle_ms},
+                             {"model", fs::path(base.prediction.model_path).filename().string()},
+                             {"shadow", shadow},
+                             {"scenarios", nlohmann::json::object()}};
+  for (const auto& name : scenarios) {
+    const auto kind = sim::parse_scenario_kind(name);
+    if (!kind) throw UsageError{"--scenarios: '" + name + "' is not a simulator scenario"};
+    auto set = sim::standard_runs(*kind, base_seed, runs);
+    const fs::path override_file = config_dir / (name + ".json");
+    std::string override_text;
+    if (fs::exists(override_file)) {
+      override_text = read_text(override_file);
+      for (auto& c : set) {
+        const std::uint64_t seed = c.seed;
+        const sim::Range coop = c.agents.cooperativeness;
+        sim::ScenarioConfig merged;
+        if (Status s = sim::scenario_from_json(override_text, c, &merged); !s) {
+          throw UsageError{override_file.string() + ": " + std::string(s.message())};
+        }
+        c = merged;
+        c.seed = seed;  // the run set fixes seeds and cooperativeness
+        c.agents.cooperativeness = coop;
+      }
+    }
+    settings["scenarios"][name] =
+        override_text.empty() ? nlohmann::json(nullptr) : nlohmann::json::parse(override_text);
+    for (const auto& m : methods) {
+      for (int i = 0; i < runs; ++i)
+        tasks.push_back({set[static_cast<std::size_t>(i)], name, m, i});
+    }
+  }
+
+  // Resume: the folder must hold the same settings; finished runs are skipped.
+  fs::create_directories(out);
+  if (keep_logs) fs::create_directories(out / "logs");
+  const fs::path settings_file = out / "eval.json";
+  if (fs::exists(settings_file)) {
+    nlohmann::json old = nlohmann::json::parse(read_text(settings_file), nullptr, false);
+    if (old.is_discarded() || old != settings) {
+      throw UsageError{"--out " + out.string() +
+                       " holds an evaluation with other settings; choose another folder"};
+    }
+  } else {
+    std::ofstream(settings_file) << settings.dump(2) << "\n";
+  }
+  std::set<std::string> done;
+  const fs::path records_file = out / "runs.jsonl";
+  {
+    std::ifstream in(records_file);
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_discarded() || !j.contains("seed")) continue;  // a line cut by an interruption
+      done.insert(task_key(j["scenario"], j["method"], j["seed"].get<std::uint64_t>()));
+    }
+  }
+  std::vector<const Task*> todo;
+  for (const auto& t : tasks) {
+    if (!done.count(task_key(t.scenario, t.method, t.config.seed))) todo.push_back(&t);
+  }
+  std::cerr << "aimppi eval: " << tasks.size() << " runs, " << (tasks.size() - todo.size())
+            << " already in " << records_file.string() << ", " << todo.size() << " to run on "
+            << std::min<int>(jobs, static_cast<int>(todo.size())) << " workers\n";
+
+  // Workers take tasks in order; records are appended (and flushed) as runs
+  // finish, so the file order depends on timing but its content does not.
+  // A line cut by an interruption has no newline: end it, so that the next
+  // record starts a line of its own.
+  bool needs_newline = false;
+  {
+    std::ifstream in(records_file, std::ios::binary | std::ios::ate);
+    if (in && in.tellg() > 0) {
+      in.seekg(-1, std::ios::end);
+      needs_newline = in.get() != '\n';
+    }
+  }
+  std::ofstream records(records_file, std::ios::app);
+  if (needs_newline) records << "\n";
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  std::size_t finished = 0;
+  int failures = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto worker = [&]() {
+    for (std::size_t i = next++; i < todo.size(); i = next++) {
+      const Task& t = *todo[i];
+      const auto start = std::chrono::steady_clock::now();
+      nlohmann::json rec = {{"scenario", t.scenario},
+                            {"method", t.method},
+                            {"run", t.run},
+                            {"seed", t.config.seed},
+                            {"coop", t.config.agents.cooperativeness.lo}};
+      PlannerOptions opt = base;
+      parse_method(t.method, &opt.method);
+      std::unique_ptr<sim::PlannerController> controller;
+      if (shadow && opt.method == Method::kOurs) {
+        PlannerOptions sh = opt;
+        sh.method = Method::kPredictThenPlan;
+        controller = std::make_unique<sim::PlannerController>(opt, sh);
+      } else {
+        controller = std::make_unique<sim::PlannerController>(opt);
+      }
+      sim::Scenario scenario;
+      sim::EpisodeLog log;
+      Status s = sim::build_scenario(t.config, &scenario);
+      if (s) s = sim::run_episode(scenario, *controller, sim::RunOptions(), t.config.seed, &log);
+      if (s) {
+        const sim::Metrics m = sim::compute_metrics(scenario, log);
+        rec["metrics"] = metrics_json(m);
+        rec["fallback_steps"] = channel_stats(log, "fallback").nonzero;
+        rec["degraded_steps"] = channel_stats(log, "degraded").nonzero;
+        const ChannelStats ms = channel_stats(log, "plan_ms");
+        rec["plan_ms_mean"] = ms.mean;
+        rec["plan_ms_max"] = ms.max;
+        if (keep_logs) {
+          const std::string file =
+              t.scenario + "_" + t.method + "_" + std::to_string(t.run) + ".npz";
+          nlohmann::json extra;
+          extra["metrics"] = rec["metrics"];
+          s = sim::write_episode((out / "logs" / file).string(), scenario, log, extra.dump());
+          rec["log"] = "logs/" + file;
+        }
+      }
+      if (!s) rec["error"] = std::string(s.message());
+      rec["wall_s"] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::lock_guard<std::mutex> lock(mutex);
+      records << rec.dump() << "\n" << std::flush;
+      ++finished;
+      failures += !s;
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double eta =
+          elapsed / static_cast<double>(finished) * static_cast<double>(todo.size() - finished);
+      std::cerr << "[" << finished << "/" << todo.size() << "] " << t.scenario << " " << t.method
+                << " run " << t.run << " (c=" << rec["coop"].get<double>() << ")"
+                << (s ? "" : " FAILED: " + std::string(s.message())) << "  elapsed "
+                << format_duration(elapsed) << ", eta " << format_duration(eta) << "\n";
+    }
+  };
+  std::vector<std::thread> pool;
+  const int workers = std::min<int>(jobs, static_cast<int>(todo.size()));
+  for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  records.close();
+
+  // Tables from every record of the folder (resumed ones included).
+  std::vector<nlohmann::json> all;
+  {
+    std::ifstream in(records_file);
+    std::string line;
+    while (std::getline(in, line)) {
+      auto j = nlohmann::json::parse(line, nullptr, false);
+      if (!j.is_discarded() && j.contains("seed")) all.push_back(std::move(j));
+    }
+  }
+  const nlohmann::json summary = summarize_records(all, scenarios, methods, runs);
+  const std::string tables = format_tables(summary);
+  std::ofstream(out / "summary.json") << summary.dump(2) << "\n";
+  std::ofstream(out / "tables.md") << tables;
+  if (args.flag("json")) {
+    std::cout << summary.dump(2) << "\n";
+  } else {
+    std::cout << tables;
+  }
+  if (failures > 0) {
+    std::cerr << "aimppi eval: " << failures << " runs failed (see their records)\n";
+    return 1;
+  }
+  return summary.value("complete", false) ? 0 : 1;
+}
+
+}  // namespace aimppi::cli

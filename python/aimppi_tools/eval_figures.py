@@ -1,0 +1,241 @@
+"""Figures of an `aimppi eval` output folder (docs/evaluation.md).
+
+    /usr/bin/python3 python/aimppi_tools/eval_figures.py EVAL_DIR OUT_DIR \
+        [--model models/garpm.safetensors]
+
+1. snapshots_<scenario>.png: top-down snapshots of the same run (the most
+   non-cooperative run by default) for every method of the folder.
+2. intent_<scenario>.png: the focus agent's predicted yield / proceed
+   probabilities over time in a cooperative (c = 1) and a non-cooperative
+   (c = 0) run of Ours, beside the unconditioned model (the baseline-1 shadow
+   planner that saw the same scenes).
+3. probing_<scenario>.png: the predictor's rollouts of the target agent under
+   an assertive (probing) and a passive (non-probing) ego plan from the same
+   logged state of Ours, with the predicted yield probability of each.
+Also writes runs.csv (one row per run) next to the figures.
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+
+if __name__ == "__main__" and __package__ in (None, ""):
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from aimppi_tools.episode import load_episode  # noqa: E402
+from aimppi_tools.render_episode import draw_episode  # noqa: E402
+
+LABELS = {"ours": "Ours", "b1": "Baseline 1", "b2": "Baseline 2", "b3": "Baseline 3",
+          "b4": "Baseline 4", "tracking": "Tracking only"}
+
+
+def read_records(eval_dir):
+    out = []
+    with open(os.path.join(eval_dir, "runs.jsonl")) as f:
+        for line in f:
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut by an interruption
+            if "seed" in r:
+                out.append(r)
+    return out
+
+
+def write_csv(records, path):
+    keys = ["scenario", "method", "run", "seed", "coop", "mean_velocity", "task_done", "task_time",
+            "gap_after_merge", "travelled_distance", "collision", "deadlock", "max_stopped_time",
+            "duration", "termination", "plan_ms_mean", "plan_ms_max", "fallback_steps", "wall_s"]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(keys)
+        for r in sorted(records, key=lambda r: (r["scenario"], r["method"], r["run"])):
+            m = r.get("metrics", {})
+            w.writerow([m.get(k, r.get(k, "")) for k in keys])
+
+
+def log_path(eval_dir, records, scenario, method, run):
+    for r in records:
+        if (r["scenario"], r["method"], r["run"]) == (scenario, method, run) and "log" in r:
+            p = os.path.join(eval_dir, r["log"])
+            if os.path.exists(p):
+                return p
+    return None
+
+
+def snapshots(eval_dir, records, scenario, run, out):
+    methods = [m for m in LABELS if log_path(eval_dir, records, scenario, m, run)]
+    if not methods:
+        return None
+    cols = min(3, len(methods))
+    rows = (len(methods) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.2 * rows), dpi=100, squeeze=False)
+    for ax, m in zip(axes.flat, methods):
+        ep = load_episode(log_path(eval_dir, records, scenario, m, run))
+        draw_episode(ax, ep, snapshots=5, legend=(m == methods[0]), colorbar=False)
+        met = ep.meta.get("metrics", {})
+        status = ("collision" if met.get("collision") else
+                  "deadlock" if met.get("deadlock") else
+                  "done %.1f s" % met["task_time"] if met.get("task_done") else "not done")
+        ax.set_title("%s: %s, v=%.2f m/s" % (LABELS[m], status, met.get("mean_velocity", np.nan)),
+                     fontsize=9)
+    for ax in list(axes.flat)[len(methods):]:
+        ax.axis("off")
+    coop = [r["coop"] for r in records if r["scenario"] == scenario and r["run"] == run][0]
+    fig.suptitle("%s, run %d (cooperativeness %.2f): the ego (purple) at 5 instants" %
+                 (scenario, run, coop), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def intent_curves(eval_dir, records, scenario, runs, out):
+    panels = []
+    for run in runs:
+        p = log_path(eval_dir, records, scenario, "ours", run)
+        if p is None:
+            continue
+        ep = load_episode(p)
+        if "shadow_p_yield" not in ep.meta["report_channels"]:
+            continue
+        panels.append((run, ep))
+    if not panels:
+        return None
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 3.4), dpi=100,
+                             squeeze=False)
+    for ax, (run, ep) in zip(axes.flat, panels):
+        t = ep.time[:-1]
+        k = slice(0, len(t))
+        ax.plot(t, ep.report("p_yield")[k], color="#2ca02c", lw=1.6, label="yield, ego-conditioned")
+        ax.plot(t, ep.report("p_proceed")[k], color="#d62728", lw=1.6,
+                label="proceed, ego-conditioned")
+        ax.plot(t, ep.report("shadow_p_yield")[k], color="#2ca02c", lw=1.2, ls="--",
+                label="yield, unconditioned (B1)")
+        ax.plot(t, ep.report("shadow_p_proceed")[k], color="#d62728", lw=1.2, ls="--",
+                label="proceed, unconditioned (B1)")
+        met = ep.meta.get("metrics", {})
+        if met.get("task_done"):
+            ax.axvline(met["task_time"], color="k", lw=0.8, ls=":", label="task done")
+        coop = float(np.nanmean(ep.agent_coop)) if len(ep.agent_coop) else np.nan
+        ax.set_title("%s, run %d, c = %.2f (%s)" % (scenario, run, coop,
+                                                     "cooperative" if coop >= 0.5 else
+                                                     "non-cooperative"), fontsize=9)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("predicted probability")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def probing_predictions(eval_dir, records, scenario, run, model_path, out, rollouts=16):
+    """Assertive vs passive ego plan from the logged state 1 s before the ego
+    reaches the hold line (or 2 s in), the target agent's rollouts under each."""
+    from aimppi_model import data, evaluate, map_tokens
+    from aimppi_model.export import load_model
+
+    p = log_path(eval_dir, records, scenario, "ours", run)
+    if p is None:
+        return None
+    ep = data.load_episode(p)
+    geo = evaluate.conflict(ep)
+    if geo is None:
+        return None
+    model, _ = load_model(model_path)
+    vocab = model.vocab.poses.numpy().astype(np.float64)
+    mp = map_tokens.map_tokens(ep["lanes"])
+    K = ep["poses"].shape[1]
+    b = 4
+    # The first boundary (>= 2 s) at which an agent is heading for the conflict point.
+    while 5 * (b + evaluate.FUT) < K:
+        a, _ = evaluate.target_agent(ep, 5 * b, geo, 30.0)
+        if a is not None:
+            break
+        b += 1
+    else:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=100)
+    c, u, lane = geo
+    for ax, assertive in zip(axes, (True, False)):
+        i_agent, i_ego, n = evaluate.yield_probability(
+            model, ep, b, a, geo, assertive, evaluate.FUT, rollouts, 8, 1.0, 7, vocab, mp)
+        p_yield = float(np.mean(evaluate.yields(i_agent, i_ego, n)))
+        plan, _ = evaluate.ego_plan(ep, 5 * b, 5 * evaluate.FUT, assertive)
+        tok, recon, ok = evaluate.history(ep, b, vocab)
+        from aimppi_model import rollout
+        ro = rollout.rollout(model, mp, recon, tok, ok, evaluate.FUT, rollouts,
+                             ego_future=plan[4::5], top_k=8, temperature=1.0, seed=7)
+        for pts, _ in ep["lanes"]:
+            ax.plot(pts[:, 0], pts[:, 1], color="#bbbbbb", lw=0.8, ls="--")
+        for g in range(rollouts):
+            ax.plot(ro["poses"][g, a, :, 0], ro["poses"][g, a, :, 1], color="#1f77b4", lw=0.7,
+                    alpha=0.6)
+        ax.plot(ep["poses"][a, 5 * b - 20:5 * b + 1, 0], ep["poses"][a, 5 * b - 20:5 * b + 1, 1],
+                color="k", lw=2, label="agent %d history" % a)
+        ax.plot(plan[:, 0], plan[:, 1], color="#9467bd", lw=2.2, label="ego plan")
+        ax.plot(ep["poses"][0, 5 * b - 20:5 * b + 1, 0], ep["poses"][0, 5 * b - 20:5 * b + 1, 1],
+                color="#9467bd", lw=1, ls=":")
+        ax.scatter([c[0]], [c[1]], marker="x", color="r", zorder=5, label="conflict point")
+        ax.set_aspect("equal")
+        allp = np.vstack([plan[:, :2], ro["poses"][:, a, :, :2].reshape(-1, 2),
+                          ep["poses"][a, 5 * b - 20:5 * b + 1, :2]])
+        lo, hi = allp.min(0) - 5, allp.max(0) + 5
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_title("%s plan at t = %.1f s: P(yield) = %.2f over %d rollouts" %
+                     ("assertive (probing)" if assertive else "passive (non-probing)", 0.5 * b,
+                      p_yield, rollouts), fontsize=9)
+        ax.legend(fontsize=7, loc="best")
+    fig.suptitle("%s run %d (c = %.2f): the target agent's predicted futures (blue) under two "
+                 "ego plans" % (scenario, run, ep["coop"][a]), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("eval_dir")
+    ap.add_argument("out_dir")
+    ap.add_argument("--model", default=os.path.join(os.path.dirname(__file__), "..", "..",
+                                                    "models", "garpm.safetensors"))
+    ap.add_argument("--snapshot-run", type=int, default=None,
+                    help="run shown in the snapshots (default: the last, least cooperative)")
+    ap.add_argument("--no-model", action="store_true", help="skip the figure that needs torch")
+    args = ap.parse_args(argv)
+    os.makedirs(args.out_dir, exist_ok=True)
+    records = read_records(args.eval_dir)
+    write_csv(records, os.path.join(args.out_dir, "runs.csv"))
+    written = []
+    scenarios = sorted({r["scenario"] for r in records})
+    for sc in scenarios:
+        runs = sorted({r["run"] for r in records if r["scenario"] == sc})
+        snap = args.snapshot_run if args.snapshot_run is not None else runs[-1]
+        written.append(snapshots(args.eval_dir, records, sc, snap,
+                                 os.path.join(args.out_dir, "snapshots_%s.png" % sc)))
+        written.append(intent_curves(args.eval_dir, records, sc, [runs[0], runs[-1]],
+                                     os.path.join(args.out_dir, "intent_%s.png" % sc)))
+        if not args.no_model and sc != "adjacent-merge":
+            written.append(probing_predictions(args.eval_dir, records, sc, runs[0], args.model,
+                                               os.path.join(args.out_dir, "probing_%s.png" % sc)))
+    for w in written:
+        if w:
+            print(w)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,130 @@
+#!/usr/bin/env python3
+"""Smoke test of `aimppi eval` and its figures: a few runs of two methods on
+two scenarios; the outputs must be complete and well-formed, a second call must
+resume (run nothing), other settings in the same folder must be refused, and
+python/aimppi_tools/eval_figures.py must draw every figure from the folder.
+
+usage: check_eval.py AIMPPI_EXECUTABLE WORK_DIR SOURCE_DIR
+"""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import unittest
+
+EXE = WORK = SRC = None
+SCENARIOS = ["onramp-merge", "left-turn"]
+METHODS = ["ours", "b1"]
+RUNS = 2
+
+
+def eval_cmd(out, *extra):
+    return [EXE, "eval", "--out", out, "--runs", str(RUNS), "--methods", ",".join(METHODS),
+            "--scenarios", ",".join(SCENARIOS), "--samples", "256", "--jobs", "2", *extra]
+
+
+class EvalSmoke(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.out = os.path.join(WORK, "eval_smoke")
+        shutil.rmtree(cls.out, ignore_errors=True)
+        cls.first = subprocess.run(eval_cmd(cls.out), capture_output=True, text=True, timeout=900)
+
+    def records(self):
+        with open(os.path.join(self.out, "runs.jsonl")) as f:
+            return [json.loads(line) for line in f if line.strip()]
+
+    def test_1_complete_and_well_formed(self):
+        self.assertEqual(self.first.returncode, 0, self.first.stderr)
+        recs = self.records()
+        self.assertEqual(len(recs), len(SCENARIOS) * len(METHODS) * RUNS)
+        keys = {(r["scenario"], r["method"], r["seed"]) for r in recs}
+        self.assertEqual(len(keys), len(recs), "a run was recorded twice")
+        for r in recs:
+            self.assertNotIn("error", r)
+            self.assertIn(r["scenario"], SCENARIOS)
+            self.assertIn(r["method"], METHODS)
+            self.assertEqual(r["seed"], 1000 + r["run"])
+            self.assertAlmostEqual(r["coop"], 1.0 - r["run"] / (RUNS - 1))
+            m = r["metrics"]
+            for k in ("mean_velocity", "travelled_distance", "duration", "max_stopped_time"):
+                self.assertTrue(math.isfinite(m[k]) and m[k] >= 0.0, (k, m[k]))
+            self.assertEqual(m["task_done"], m["task_time"] is not None)
+            self.assertFalse(m["collision"] and m["deadlock"])
+            self.assertGreater(r["plan_ms_mean"], 0.0)
+            self.assertTrue(os.path.exists(os.path.join(self.out, r["log"])))
+        summary = json.load(open(os.path.join(self.out, "summary.json")))
+        self.assertTrue(summary["complete"])
+        for sc in SCENARIOS:
+            for me in METHODS:
+                s = summary["scenarios"][sc][me]
+                self.assertEqual(s["runs"], RUNS)
+                for rate in ("success_rate", "collision_rate", "deadlock_rate"):
+                    self.assertTrue(0.0 <= s[rate] <= 1.0)
+        tables = open(os.path.join(self.out, "tables.md")).read()
+        self.assertEqual(tables, self.first.stdout)
+        for sc in SCENARIOS:
+            self.assertIn("### " + sc, tables)
+        self.assertEqual(tables.count("| Ours |"), len(SCENARIOS))
+        self.assertEqual(tables.count("| Baseline 1 |"), len(SCENARIOS))
+        self.assertIn("Trav. Dist. [m]", tables)
+
+    def test_2_resumes(self):
+        before = self.records()
+        r = subprocess.run(eval_cmd(self.out), capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("0 to run", r.stderr)
+        self.assertEqual(self.records(), before)
+        # A lost record is run again, and only that one.
+        with open(os.path.join(self.out, "runs.jsonl"), "w") as f:
+            for rec in before[1:]:
+                f.write(json.dumps(rec) + "\n")
+            f.write('{"scenario": "left-tu')  # cut by an interruption
+        r = subprocess.run(eval_cmd(self.out), capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("1 to run", r.stderr)
+        again = [x for x in self.records_tolerant()]
+        self.assertEqual(len(again), len(before))
+        lost = before[0]
+        redo = [x for x in again if (x["scenario"], x["method"], x["seed"]) ==
+                (lost["scenario"], lost["method"], lost["seed"])]
+        self.assertEqual(redo[0]["metrics"], lost["metrics"], "a rerun must be reproducible")
+
+    def records_tolerant(self):
+        out = []
+        with open(os.path.join(self.out, "runs.jsonl")) as f:
+            for line in f:
+                try:
+                    out.append(json.loads(line))
+                except json.JSONDecodeError:
+                    pass
+        return out
+
+    def test_3_other_settings_refused(self):
+        r = subprocess.run(eval_cmd(self.out, "--rollouts", "4"), capture_output=True, text=True,
+                           timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("other settings", r.stderr)
+
+    def test_4_figures(self):
+        figs = os.path.join(WORK, "eval_smoke_figures")
+        shutil.rmtree(figs, ignore_errors=True)
+        env = dict(os.environ, PYTHONPATH=os.path.join(SRC, "python"), MPLBACKEND="Agg")
+        r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "python", "aimppi_tools",
+                                                             "eval_figures.py"), self.out, figs],
+                           capture_output=True, text=True, timeout=600, env=env)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for sc in SCENARIOS:
+            for kind in ("snapshots", "intent", "probing"):
+                with open(os.path.join(figs, "%s_%s.png" % (kind, sc)), "rb") as f:
+                    self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        rows = open(os.path.join(figs, "runs.csv")).read().splitlines()
+        self.assertEqual(len(rows), 1 + len(SCENARIOS) * len(METHODS) * RUNS)
+
+
+if __name__ == "__main__":
+    EXE, WORK, SRC = sys.argv[1], sys.argv[2], sys.argv[3]
+    os.makedirs(WORK, exist_ok=True)
+    unittest.main(argv=[sys.argv[0], "-v"])
