@@ -86,7 +86,7 @@ int bench(const Args& args) {
     std::cerr << "aimppi bench: " << planner.setup_status().message() << "\n";
     return 1;
   }
-  std::vector<double> ms, stage[6], flops;
+  std::vector<double> ms, stage[6], flops, chosen_tracking, chosen_risk, largest_cluster;
   ms.reserve(cycles);
   for (int c = 0; c < warmup + cycles; ++c) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -103,6 +103,14 @@ int bench(const Args& args) {
                            t.predict_ms, t.risk_ms,    t.update_ms};
       for (int i = 0; i < 6; ++i) stage[i].push_back(v[i]);
       flops.push_back(plan.diagnostics.counted_flops);
+      // The chosen plan's cost (for comparing plan quality with another
+      // implementation) and how evenly k-means split the samples.
+      const auto& ch = plan.diagnostics.chosen;
+      chosen_tracking.push_back(ch.tracking + ch.speed + ch.effort + ch.terminal);
+      chosen_risk.push_back(ch.risk);
+      int largest = 0;
+      for (int n : plan.diagnostics.cluster_sizes) largest = std::max(largest, n);
+      largest_cluster.push_back(static_cast<double>(largest) / opt.mppi.samples);
     }
     // Closed loop on the plan so that the warm start evolves as in use;
     // start again before the road ends.
@@ -136,6 +144,8 @@ int bench(const Args& args) {
   j["p99_ms"] = p99;
   j["rollout_steps_per_s"] = rate;
   j["rollout_steps_per_s_per_core"] = rate / threads;
+  j["chosen_tracking_median"] = quantile(chosen_tracking, 0.5);
+  j["chosen_risk_median"] = quantile(chosen_risk, 0.5);
   std::ostringstream t;
   t << "workload " << name << " (" << to_string(opt.method) << "): " << opt.mppi.samples
     << " samples x " << opt.mppi.steps << " steps, " << threads << " thread(s), kernels "
@@ -155,6 +165,7 @@ int bench(const Args& args) {
     j["clusters"] = opt.prediction.clusters;
     j["rollouts"] = opt.prediction.rollouts;
     j["agents"] = static_cast<int>(w.scene.agents.size());
+    j["largest_cluster_share_median"] = quantile(largest_cluster, 0.5);
     j["predictor_flops"] = flop;
     j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
     j["gemm_gflops_per_s_one_core"] = gemm;

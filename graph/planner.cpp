@@ -40,6 +40,7 @@ Status Planner::Impl::setup(int threads) {
     const int steps = options.mppi.steps;
     plan.diagnostics.intents.assign(options.prediction.max_agents, AgentIntent{});
     plan.diagnostics.collision_profile.assign(steps, 0.0);
+    plan.diagnostics.cluster_sizes.assign(options.prediction.clusters, 0);
   }
   core.setup(options, *kernels, ia);
   graph = std::make_unique<detail::CycleGraph>(core, options, threads);

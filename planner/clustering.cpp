@@ -32,31 +32,45 @@ float KMeans::distance2(int i, int c) const {
   return d2;
 }
 
-void KMeans::cluster(const float* accel_rows, const float* steer_rows, int stride, int steps,
-                     float accel_scale, float steer_scale, int clusters, int iterations) {
+namespace {
+
+// A uniform in [0, 1) from (seed, index): splitmix64's finaliser.
+double hashed_uniform(std::uint64_t seed, std::uint64_t index) {
+  std::uint64_t z = seed + 0x9e3779b97f4a7c15ull * (index + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
+}  // namespace
+
+void KMeans::cluster(int clusters, int iterations, std::uint64_t seed) {
   const int k = std::clamp(clusters, 1, std::min(capacity_, samples_));
   active_ = k;
-  // Sample-major scaled features: [a_0 .. a_{T-1}, r_0 .. r_{T-1}].
-  const float sa = accel_scale > 0.0f ? 1.0f / accel_scale : 1.0f;
-  const float sr = steer_scale > 0.0f ? 1.0f / steer_scale : 1.0f;
-  for (int t = 0; t < steps; ++t) {
-    const float* a = accel_rows + static_cast<std::size_t>(t) * stride;
-    const float* r = steer_rows + static_cast<std::size_t>(t) * stride;
-    for (int i = 0; i < samples_; ++i) {
-      float* f = &features_[static_cast<std::size_t>(i) * dims_];
-      f[t] = a[i] * sa;
-      f[steps + t] = r[i] * sr;
-    }
-  }
-  // Farthest-point initialisation from sample 0.
+  // k-means++ from sample 0.
   std::copy_n(&features_[0], dims_, &centres_[0]);
   for (int i = 0; i < samples_; ++i) min_d2_[i] = distance2(i, 0);
   for (int c = 1; c < k; ++c) {
-    int far = 0;
-    for (int i = 1; i < samples_; ++i) {
-      if (min_d2_[i] > min_d2_[far]) far = i;
+    double total = 0.0;
+    for (int i = 0; i < samples_; ++i) total += min_d2_[i];
+    // The first sample whose cumulative squared distance exceeds u * total;
+    // with every distance 0 (identical samples) the draw is uniform.
+    int pick = samples_ - 1;
+    if (total > 0.0) {
+      const double target = hashed_uniform(seed, static_cast<std::uint64_t>(c)) * total;
+      double acc = 0.0;
+      for (int i = 0; i < samples_; ++i) {
+        acc += min_d2_[i];
+        if (acc > target) {
+          pick = i;
+          break;
+        }
+      }
+    } else {
+      pick = static_cast<int>(hashed_uniform(seed, static_cast<std::uint64_t>(c)) * samples_);
     }
-    std::copy_n(&features_[static_cast<std::size_t>(far) * dims_], dims_,
+    std::copy_n(&features_[static_cast<std::size_t>(pick) * dims_], dims_,
                 &centres_[static_cast<std::size_t>(c) * dims_]);
     for (int i = 0; i < samples_; ++i) min_d2_[i] = std::min(min_d2_[i], distance2(i, c));
   }

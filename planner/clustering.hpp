@@ -1,12 +1,18 @@
-// k-means over the M sampled control sequences (paper, Remark 2): the
+// k-means over the M sampled ego trajectories (paper, Remark 2): the
 // predictor is conditioned on one representative ego trajectory per
 // cluster and its rollouts are shared by the cluster's samples.
 //
-// Features: each sample's control sequence (accelerations and steering
-// rates over the horizon) scaled by the perturbation std of each axis, so
-// both axes count alike. Initialisation is deterministic: the first centre
-// is sample 0 (the unperturbed warm start), each further centre is the
-// sample farthest from the centres chosen so far (ties: lowest index).
+// Features are the caller's (the planner uses each sample's box-centre
+// positions at the token boundaries, in metres: what the predictor is
+// conditioned on). Clustering the raw control sequences instead (2T = 80
+// dimensions of independent noise) made every sample nearly equidistant
+// from every other: a farthest-point start then seeded C - 1 lone outliers
+// and one cluster held ~99 % of the samples.
+//
+// Initialisation is deterministic and seeded (k-means++): the first centre
+// is sample 0 (the unperturbed warm start), each further centre is drawn
+// with probability proportional to the squared distance to the nearest
+// centre chosen so far, from a uniform that is a hash of (seed, centre).
 // Then Lloyd iterations (assignment ties: lowest cluster). An empty cluster
 // keeps its previous centre. The representative of a cluster is its
 // medoid: the member nearest to the centre, a real sample whose rollout
@@ -24,11 +30,9 @@ class KMeans {
  public:
   void setup(int samples, int dims, int clusters);
 
-  // features(i, d) = rows[d * stride + i] * scale[d / dims_per_scale]; the
-  // caller provides the rows and the two scales of the control layout
-  // (accel rows then steering-rate rows, `steps` each).
-  void cluster(const float* accel_rows, const float* steer_rows, int stride, int steps,
-               float accel_scale, float steer_scale, int clusters, int iterations);
+  // The feature matrix to fill before cluster(): [samples][dims], row-major.
+  float* features() { return features_.data(); }
+  void cluster(int clusters, int iterations, std::uint64_t seed);
 
   int clusters() const { return active_; }
   int assignment(int i) const { return assign_[i]; }

@@ -156,7 +156,7 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   m.sampler = std::make_unique<engine::Sampler>(model, so);
   if (!m.sampler->setup_status()) return m.sampler->setup_status();
 
-  m.kmeans.setup(m.samples, 2 * m.steps, m.groups);
+  m.kmeans.setup(m.samples, 2 * m.tokens, m.groups);
   const int a_cap = m.max_agents + 1;
   m.agent_index.assign(a_cap, -1);
   m.agent_id.assign(a_cap, 0);
@@ -347,10 +347,20 @@ Status InteractionStage::cluster(const SampleView& v, int active_clusters) {
     }
   };
   if (clustered) {
-    m.kmeans.cluster(v.accel, v.steering_rate, v.stride, v.steps,
-                     static_cast<float>(m.opt.mppi.noise_accel_std),
-                     static_cast<float>(m.opt.mppi.noise_steering_rate_std),
-                     std::clamp(active_clusters, 1, m.groups), m.opt.prediction.kmeans_iterations);
+    // Features: box-centre positions at the token boundaries, in metres.
+    float* f = m.kmeans.features();
+    const int dims = 2 * m.tokens;
+    for (int t = 0; t < m.tokens; ++t) {
+      const std::size_t row = static_cast<std::size_t>((t + 1) * kStepsPerToken) * v.stride;
+      const float off = static_cast<float>(m.center_offset);
+      for (int i = 0; i < v.samples; ++i) {
+        const float h = v.heading[row + i];
+        f[static_cast<std::size_t>(i) * dims + 2 * t] = v.x[row + i] + off * std::cos(h);
+        f[static_cast<std::size_t>(i) * dims + 2 * t + 1] = v.y[row + i] + off * std::sin(h);
+      }
+    }
+    m.kmeans.cluster(std::clamp(active_clusters, 1, m.groups), m.opt.prediction.kmeans_iterations,
+                     m.opt.mppi.seed ^ (0x6b6d65616e73ull + m.cycle));
     m.active = m.kmeans.clusters();
     for (int g = 0; g < m.groups; ++g) {
       const int med = g < m.active ? m.kmeans.medoid(g) : -1;
@@ -543,6 +553,13 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
                                 const float* weights, int samples, Diagnostics& d) {
   Impl& m = *impl_;
   d.clusters = m.active;
+  std::fill(d.cluster_sizes.begin(), d.cluster_sizes.end(), 0);
+  if (uses_clusters(m.method)) {
+    const int n = std::min(m.active, static_cast<int>(d.cluster_sizes.size()));
+    for (int g = 0; g < n; ++g) d.cluster_sizes[g] = m.kmeans.size(g);
+  } else if (!d.cluster_sizes.empty()) {
+    d.cluster_sizes[0] = samples;  // one group shared by every sample
+  }
   d.counted_flops = m.sampler->counted_flops();
   d.intent_count = 0;
   std::fill(d.collision_profile.begin(), d.collision_profile.end(), 0.0);
@@ -560,7 +577,6 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
       }
     }
   }
-  (void)samples;
   Impl::Scratch& s = m.diag;
   m.weights_for_group(best, s);
   const auto& out = m.sampler->output();

@@ -94,7 +94,7 @@ struct PredictionOptions {
   double map_radius = 80.0;    // m, lanes are segmented within this distance, (0, 1000]
   int top_k = 8;               // top-K sampling (0 = whole vocabulary), 0..4096
   double temperature = 1.0;    // sampling temperature, (0, 100]
-  int kmeans_iterations = 4;   // Lloyd iterations after the farthest-point start, 0..100
+  int kmeans_iterations = 4;   // Lloyd iterations after the seeded k-means++ start, 0..100
   Status validate() const;
 };
 

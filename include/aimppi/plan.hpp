@@ -55,6 +55,9 @@ struct Diagnostics {
   StageTimes times;
   // Interaction-aware methods only (sized at setup; `intent_count` valid):
   int clusters = 0;  // clusters predicted this cycle
+  // Samples per predicted group (sized prediction.clusters; entries past
+  // `clusters` are 0; the single-group baselines put every sample in group 0).
+  std::vector<int> cluster_sizes;
   int intent_count = 0;
   std::vector<AgentIntent> intents;  // per predicted agent, nearest first
   // Joint collision probability of the plan's trajectory at steps 1..T
