@@ -94,7 +94,24 @@ struct RiskGeometry {
   float agent_offsets[kMaxCircles] = {};
   float agent_radius = 1.2f;
   float sigma = 0.5f;  // m, isotropic position std of every mixture component
+  // Optional table of the disk probability at b = (ego_radius +
+  // agent_radius) / sigma: table[j] = P(a_j, b), a_j = j / table_inv_step (a
+  // in units of sigma), linearly interpolated; a beyond the last entry gives
+  // 0 (build it with build_disk_table). Null: the exact quadrature per
+  // component. The geometry is fixed per planner, so the table is built once
+  // at setup and replaces a 20-node quadrature by two loads and a lerp.
+  const float* table = nullptr;
+  int table_size = 0;
+  float table_inv_step = 0.0f;
 };
+
+// Entries build_disk_table writes for radius b (units of sigma) at
+// `per_sigma` entries per sigma: up to a = b + 6.5, where P is below 1e-9.
+int disk_table_size(float b, int per_sigma);
+// table[j] = P(j / per_sigma, b) from the double-precision reference, the
+// last entry 0. Linear interpolation errs by at most max|P''| / (8 per_sigma^2)
+// (tests/kernels/test_risk.cpp measures it: below 3e-7 at 512 per sigma).
+void build_disk_table(float b, int per_sigma, float* table, int size);
 
 struct WeightsSummary {
   float min_cost = 0.0f;    // rho

@@ -66,6 +66,8 @@ void scalar_mixture_risk(const RiskGeometry& g, const float* ex, const float* ey
                          const float* as, const float* w, int hyps, float* p, float* survival);
 // The scalar disk probability in double (scalar_disk.cpp), for tests.
 double disk_probability_reference(double a, double b);
+// Linear interpolation in g.table at a (units of sigma); 0 beyond it.
+double disk_table_lookup(const RiskGeometry& g, double a);
 void scalar_weighted_sum(const float* w, const float* rows, int n, int row_count, int stride,
                          float* out);
 

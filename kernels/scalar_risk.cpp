@@ -2,11 +2,36 @@
 // mixture component, the least distance between an ego circle centre and
 // the component's mean agent circle centre gives the pair disk nearest the
 // mean; its probability comes from the disk kernel's reference.
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/scalar.hpp"
 
+namespace aimppi::kernels {
+
+int disk_table_size(float b, int per_sigma) {
+  return static_cast<int>(std::ceil((std::max(b, 0.0f) + 6.5f) * per_sigma)) + 2;
+}
+
+void build_disk_table(float b, int per_sigma, float* table, int size) {
+  for (int j = 0; j < size; ++j) {
+    table[j] = static_cast<float>(
+        detail::disk_probability_reference(static_cast<double>(j) / per_sigma, b));
+  }
+  if (size > 0) table[size - 1] = 0.0f;
+}
+
+}  // namespace aimppi::kernels
+
 namespace aimppi::kernels::detail {
+
+double disk_table_lookup(const RiskGeometry& g, double a) {
+  const double x = a * g.table_inv_step;
+  if (!(x < static_cast<double>(g.table_size - 1))) return x == x ? 0.0 : NAN;
+  const int j = static_cast<int>(x);
+  const double f = x - j;
+  return g.table[j] + f * (static_cast<double>(g.table[j + 1]) - g.table[j]);
+}
 
 void scalar_mixture_risk(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
                          const float* es, int n, const float* ax, const float* ay, const float* ac,
@@ -28,7 +53,9 @@ void scalar_mixture_risk(const RiskGeometry& g, const float* ex, const float* ey
         }
       }
       const double a_norm = std::sqrt(static_cast<double>(d2_min)) * inv_sigma;
-      acc += static_cast<double>(w[h]) * disk_probability_reference(a_norm, b_norm);
+      acc += static_cast<double>(w[h]) * (g.table != nullptr
+                                              ? disk_table_lookup(g, a_norm)
+                                              : disk_probability_reference(a_norm, b_norm));
     }
     const float pi = static_cast<float>(acc > 1.0 ? 1.0 : acc);
     p[i] = pi;

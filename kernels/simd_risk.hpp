@@ -9,6 +9,25 @@
 
 namespace aimppi::kernels::detail {
 
+// Linear interpolation in the geometry's disk table (see RiskGeometry);
+// lanes beyond the table give 0.
+template <class A>
+inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& a) {
+  using F = Floats<A>;
+  using I = xsimd::batch<std::int32_t, A>;
+  const F last(static_cast<float>(g.table_size - 1));
+  const F x = a * F(g.table_inv_step);
+  const auto inside = x < last;  // false for NaN too
+  if (!xsimd::any(inside)) return xsimd::select(xsimd::isnan(a), a, F(0.0f));
+  const F xc = xsimd::select(inside, x, F(0.0f));
+  const F fl = xsimd::floor(xc);
+  const I j = xsimd::batch_cast<std::int32_t>(fl);
+  const F p0 = F::gather(g.table, j);
+  const F p1 = F::gather(g.table + 1, j);
+  const F p = xsimd::fma(xc - fl, p1 - p0, p0);
+  return xsimd::select(inside, p, xsimd::select(xsimd::isnan(a), a, F(0.0f)));
+}
+
 template <class A, class Io>
 inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
                        const float* es, const float* ax, const float* ay, const float* ac,
@@ -35,7 +54,10 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
         d2_min = xsimd::min(dx * dx + dy * dy, d2_min);
       }
     }
-    acc = xsimd::fma(F(w[h]), disk_batch<A>(xsimd::sqrt(d2_min) * inv_sigma, b_norm), acc);
+    const F a_norm = xsimd::sqrt(d2_min) * inv_sigma;
+    acc = xsimd::fma(F(w[h]),
+                     g.table != nullptr ? table_batch<A>(g, a_norm) : disk_batch<A>(a_norm, b_norm),
+                     acc);
   }
   acc = xsimd::min(acc, F(1.0f));
   io.store(p, acc);

@@ -13,6 +13,9 @@ namespace {
 constexpr int kHistoryTokens = 2;    // 1 s of history at the token level
 constexpr int kHistorySamples = 11;  // poses at -1.0, -0.9, ..., 0 s
 constexpr int kStepsPerToken = 5;
+// Disk-probability table resolution (entries per sigma): linear
+// interpolation errs by < 3e-7 (kernels.hpp, build_disk_table).
+constexpr int kDiskTablePerSigma = 512;
 
 bool uses_clusters(Method m) {
   return m == Method::kOurs || m == Method::kUnimodal || m == Method::kPassive;
@@ -37,6 +40,7 @@ struct InteractionStage::Impl {
   Status sampler_status;
   KMeans kmeans;
   kernels::RiskGeometry geometry;
+  std::vector<float> disk_table;  // see RiskOptions::tabulated
 
   int samples = 0, steps = 0, stride = 0, tokens = 0;
   int groups = 0, units = 0, rollouts = 0, max_agents = 0;
@@ -204,6 +208,15 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   m.geometry.agent_radius = cover(n, arch.token_box_length, arch.token_box_width,
                                   0.5 * arch.token_box_length, m.geometry.agent_offsets);
   m.geometry.sigma = static_cast<float>(o.risk.sigma);
+  if (o.risk.tabulated) {
+    const float b = (m.geometry.ego_radius + m.geometry.agent_radius) / m.geometry.sigma;
+    m.disk_table.assign(kernels::disk_table_size(b, kDiskTablePerSigma), 0.0f);
+    kernels::build_disk_table(b, kDiskTablePerSigma, m.disk_table.data(),
+                              static_cast<int>(m.disk_table.size()));
+    m.geometry.table = m.disk_table.data();
+    m.geometry.table_size = static_cast<int>(m.disk_table.size());
+    m.geometry.table_inv_step = static_cast<float>(kDiskTablePerSigma);
+  }
   return Status::ok();
 }
 

@@ -2,8 +2,10 @@
 // algebra, and the union rule against Monte Carlo.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "kernel_test_support.hpp"
 #include "kernels/scalar.hpp"
@@ -74,6 +76,68 @@ TEST(Risk, VariantsMatchScalar) {
       EXPECT_TRUE(p.guard_intact() && surv.guard_intact()) << k->isa << " n = " << n;
       for (int i = 0; i < n; ++i) {
         // Disk probabilities agree to 1e-6 each; weights sum to one.
+        EXPECT_NEAR(p[i], p_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
+        EXPECT_NEAR(surv[i], s_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
+      }
+    }
+  }
+}
+
+// The tabulated disk probability (RiskGeometry::table): the table against
+// the exact reference at and between its nodes, and every variant's risk
+// with the table against the exact scalar risk on random scenes.
+TEST(Risk, TableMatchesTheExactIntegral) {
+  for (float b : {0.5f, 2.0f, 4.2f, 9.0f}) {
+    const int per_sigma = 512;
+    std::vector<float> table(disk_table_size(b, per_sigma));
+    build_disk_table(b, per_sigma, table.data(), static_cast<int>(table.size()));
+    RiskGeometry g;
+    g.table = table.data();
+    g.table_size = static_cast<int>(table.size());
+    g.table_inv_step = static_cast<float>(per_sigma);
+    double worst = 0.0;
+    for (int i = 0; i <= 200000; ++i) {
+      const double a = (b + 8.0) * i / 200000.0;
+      worst = std::max(worst, std::fabs(detail::disk_table_lookup(g, a) -
+                                        detail::disk_probability_reference(a, b)));
+    }
+    EXPECT_LT(worst, 3e-7) << "b = " << b;
+    EXPECT_EQ(detail::disk_table_lookup(g, b + 7.0), 0.0);
+    EXPECT_TRUE(std::isnan(detail::disk_table_lookup(g, NAN)));
+  }
+}
+
+TEST(Risk, TabulatedVariantsMatchTheExactRisk) {
+  const RiskGeometry exact = car_geometry(0.6f);
+  const float b = (exact.ego_radius + exact.agent_radius) / exact.sigma;
+  std::vector<float> table(disk_table_size(b, 512));
+  build_disk_table(b, 512, table.data(), static_cast<int>(table.size()));
+  RiskGeometry g = exact;
+  g.table = table.data();
+  g.table_size = static_cast<int>(table.size());
+  g.table_inv_step = 512.0f;
+  for (int n : testing::kSizes) {
+    TestRng rng(91 + n);
+    Buffer<float> ex(n, 1), ey(n, 2), ec(n, 3), es(n, 0);
+    for (int i = 0; i < n; ++i) {
+      const float th = rng.uniform(-3.1f, 3.1f);
+      ex[i] = rng.uniform(-6.0f, 6.0f);
+      ey[i] = rng.uniform(-6.0f, 6.0f);
+      ec[i] = std::cos(th);
+      es[i] = std::sin(th);
+    }
+    const Mixture m = random_mixture(rng, 16, 8.0f);
+    Buffer<float> p_ref(n), s_ref(n, 0, 0.8f);
+    scalar_kernels().mixture_risk(exact, ex.data(), ey.data(), ec.data(), es.data(), n, m.x.data(),
+                                  m.y.data(), m.c.data(), m.s.data(), m.w.data(), 16, p_ref.data(),
+                                  s_ref.data());
+    for (const KernelTable* k : usable_kernels()) {
+      Buffer<float> p(n, 1), surv(n, 2, 0.8f);
+      k->mixture_risk(g, ex.data(), ey.data(), ec.data(), es.data(), n, m.x.data(), m.y.data(),
+                      m.c.data(), m.s.data(), m.w.data(), 16, p.data(), surv.data());
+      EXPECT_TRUE(p.guard_intact() && surv.guard_intact()) << k->isa << " n = " << n;
+      for (int i = 0; i < n; ++i) {
+        // Table error < 3e-7 per component plus float rounding (weights sum to 1).
         EXPECT_NEAR(p[i], p_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
         EXPECT_NEAR(surv[i], s_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
       }
