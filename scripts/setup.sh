@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libtbb-dev libeigen3-dev libxsimd-dev xtl-dev librandom123-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
-  python3 python3-numpy python3-matplotlib python3-torch
+  python3 python3-numpy python3-matplotlib python3-torch libopenblas0-pthread
 )
 
 missing=()

@@ -172,7 +172,10 @@ def yields(i_agent, i_ego, n):
     return i_agent > i_ego if i_ego < n else i_agent >= n
 
 
-def conditioning(model, files, rollouts, steps, top_k, temperature, seed, log):
+def conditioning(model, files, rollouts, steps, top_k, temperature, seed, log,
+                 parts=("plan_effect", "probing")):
+    """Sections 2 and 3 on `files`; `parts` selects which of the two to compute
+    (both by default; a part left out gives no situations and no summary)."""
     vocab = model.vocab.poses.numpy().astype(np.float64)
     effect, probe = [], []
     t0 = time.time()
@@ -181,6 +184,9 @@ def conditioning(model, files, rollouts, steps, top_k, temperature, seed, log):
         m = ep["meta"]
         if m["scenario"] not in ("onramp-merge", "left-turn") or not m.get("policy_independent"):
             continue
+        nudges = m.get("policy_params", {}).get("nudges") or []
+        if "plan_effect" not in parts and not nudges:
+            continue
         geo = conflict(ep)
         if geo is None:
             continue
@@ -188,7 +194,7 @@ def conditioning(model, files, rollouts, steps, top_k, temperature, seed, log):
         B = (ep["poses"].shape[1] - 1) // 5
         conflict_s = m["route_marks"]["conflict_s"]
         # (2) first boundary with the ego 5-30 m before the conflict and a target.
-        for b in range(HIST, B):
+        for b in (range(HIST, B) if "plan_effect" in parts else ()):
             d = conflict_s - project_s(ep["route"], ep["poses"][0, 5 * b, :2])[0]
             if 5.0 <= d <= 30.0:
                 a, t_cv = target_agent(ep, 5 * b, geo, 5.0)
@@ -209,8 +215,7 @@ def conditioning(model, files, rollouts, steps, top_k, temperature, seed, log):
                         "arrival_passive": (ip.mean() + 1) * DT})
                 break
         # (3) 2 s after the first probe of the independent ego.
-        nudges = m.get("policy_params", {}).get("nudges") or []
-        if nudges:
+        if nudges and "probing" in parts:
             b = max(HIST, int(np.ceil((min(n[0] for n in nudges) + 2.0) / 0.5)))
             if b < B and conflict_s - project_s(ep["route"], ep["poses"][0, 5 * b, :2])[0] > 0:
                 a, t_cv = target_agent(ep, 5 * b, geo, 6.0)

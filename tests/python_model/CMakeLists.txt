@@ -7,3 +7,21 @@ add_test(NAME python_model
 set_tests_properties(python_model PROPERTIES
                      ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
                      LABELS unit TIMEOUT 300)
+
+# The shipped model's ego conditioning (docs/model_card.md) on held-out episodes
+# that the aimppi program writes (python/tests/test_model_conditioning.py, about
+# 2.5 min of CPU with the settings of python/aimppi_model/fastenv.py, which the
+# CLIs give themselves; about 4.5 min without). python_model above also
+# discovers that file but skips it: it has no AIMPPI_EXE.
+if(TARGET aimppi_cli)
+  set(_aimppi_cond_env PYTHONPATH=${PROJECT_SOURCE_DIR}/python AIMPPI_EXE=$<TARGET_FILE:aimppi_cli>
+      OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296
+      MALLOC_TRIM_THRESHOLD_=68719476736 MALLOC_TOP_PAD_=1073741824)
+  add_test(NAME python_model_conditioning
+           COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/python/tests
+                   -p "test_model_conditioning.py" -v)
+  set_tests_properties(python_model_conditioning PROPERTIES
+                       ENVIRONMENT "${_aimppi_cond_env}"
+                       ENVIRONMENT_MODIFICATION "LD_LIBRARY_PATH=path_list_prepend:/usr/lib/x86_64-linux-gnu/openblas-pthread"
+                       LABELS python TIMEOUT 900)
+endif()
