@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -19,7 +20,45 @@
 
 namespace aimppi::cli {
 
+// apps/workloads.cpp: keeps the n nearest agents of the workload, or adds
+// agents along the lanes by the workload's recipe, and predicts all n
+// (prediction.max_agents = n). False, with the reason, when the lanes have
+// no room for n. (Declared here, not in workloads.hpp: only the bench uses it.)
+bool set_workload_agents(Workload& w, int n, std::string* why);
+
 namespace {
+
+const char* kBenchHelp = R"(aimppi bench - times planning cycles on a benchmark workload
+
+usage: aimppi bench [options]
+
+  --workload NAME   tracking (default; MPPI core, path-tracking costs only),
+                    W-ref (M 1024, C 8, B 16, 8 agents, 5 lanes) or
+                    W-large (M 2048, C 16, B 32, 16 agents, 10 lanes)
+  --samples M       MPPI samples (default: the workload's), 1..65536
+  --steps T         horizon steps (default 40), 1..400
+  --clusters C      k-means clusters predicted (W-ref/W-large), 1..64
+  --rollouts B      predictor rollouts per cluster (W-ref/W-large), 1..256
+  --agents N        agents around the ego, all of them predicted
+                    (prediction.max_agents = N; W-ref/W-large), 1..64:
+                    N below the workload's count keeps the N nearest to the
+                    ego; above it, agents are added by the workload's recipe
+                    (a = 8, 9, ... on W-ref: lanes other than the ego's,
+                    x = -32 + 8 ((5a) mod 9) m, 6 + 0.4 (a mod 5) m/s),
+                    skipping taken slots: at most 36 on W-ref (64 on W-large)
+  --method NAME     ours (default), b1, b2, b3, b4, tracking
+  --threads T       worker threads (default: all cores)
+  --cycles N        timed cycles (default 100)
+  --warmup N        untimed cycles first (default 5)
+  --model FILE      predictor weights (default: the shipped model)
+  --json            one JSON object: median_ms, p99_ms, stage_median_ms,
+                    predictor_flops, gemm_gflops_per_s_one_core, agents,
+                    clusters, rollouts, chosen_tracking_median,
+                    chosen_risk_median, largest_cluster_share_median, ...
+
+The workload runs closed loop on its own plans (agents at constant speed)
+and starts again when the ego passes x = 150 m.
+)";
 
 double quantile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
@@ -60,8 +99,12 @@ double gemm_gflops(const char** isa) {
 }  // namespace
 
 int bench(const Args& args) {
-  args.reject_unknown(
-      {"workload", "samples", "steps", "threads", "cycles", "json", "warmup", "model", "method"});
+  if (args.flag("help")) {
+    std::cout << kBenchHelp;
+    return 0;
+  }
+  args.reject_unknown({"workload", "samples", "steps", "threads", "cycles", "json", "warmup",
+                       "model", "method", "clusters", "rollouts", "agents", "help"});
   const std::string name = args.get_string("workload", "tracking");
   Workload w;
   if (!make_workload(name, args.get_string("model", default_model_path()), &w)) {
@@ -71,6 +114,21 @@ int bench(const Args& args) {
   if (args.has("method")) {
     const std::string m = args.get_string("method", "ours");
     if (!parse_method(m, &opt.method)) throw UsageError{"--method = '" + m + "': unknown"};
+  }
+  const bool interaction = name != "tracking";
+  for (const char* o : {"clusters", "rollouts", "agents"}) {
+    if (args.has(o) && !interaction) {
+      throw UsageError{std::string("--") + o + ": only for the W-ref and W-large workloads"};
+    }
+  }
+  opt.prediction.clusters =
+      static_cast<int>(args.get_int("clusters", opt.prediction.clusters, 1, 64));
+  opt.prediction.rollouts =
+      static_cast<int>(args.get_int("rollouts", opt.prediction.rollouts, 1, 256));
+  const int agents = static_cast<int>(args.get_int("agents", 0, 1, 64));
+  if (args.has("agents")) {
+    std::string why;
+    if (!set_workload_agents(w, agents, &why)) throw UsageError{why};
   }
   opt.mppi.samples = static_cast<int>(args.get_int("samples", opt.mppi.samples, 1, 65536));
   opt.mppi.steps = static_cast<int>(args.get_int("steps", 40, 1, 400));
@@ -86,7 +144,8 @@ int bench(const Args& args) {
     std::cerr << "aimppi bench: " << planner.setup_status().message() << "\n";
     return 1;
   }
-  std::vector<double> ms, stage[6], flops, chosen_tracking, chosen_risk, largest_cluster;
+  std::vector<double> ms, stage[6], flops, risk_flops, chosen_tracking, chosen_risk,
+      largest_cluster;
   ms.reserve(cycles);
   for (int c = 0; c < warmup + cycles; ++c) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -103,6 +162,7 @@ int bench(const Args& args) {
                            t.predict_ms, t.risk_ms,    t.update_ms};
       for (int i = 0; i < 6; ++i) stage[i].push_back(v[i]);
       flops.push_back(plan.diagnostics.counted_flops);
+      risk_flops.push_back(plan.diagnostics.counted_risk_flops);
       // The chosen plan's cost (for comparing plan quality with another
       // implementation) and how evenly k-means split the samples.
       const auto& ch = plan.diagnostics.chosen;
@@ -119,6 +179,10 @@ int bench(const Args& args) {
       const std::string model = opt.prediction.model_path;
       Workload again;
       make_workload(name, model, &again);
+      if (args.has("agents")) {
+        std::string why;
+        set_workload_agents(again, agents, &why);
+      }
       w.map = std::move(again.map);
       w.scene = std::move(again.scene);
     }
@@ -167,13 +231,20 @@ int bench(const Args& args) {
     j["agents"] = static_cast<int>(w.scene.agents.size());
     j["largest_cluster_share_median"] = quantile(largest_cluster, 0.5);
     j["predictor_flops"] = flop;
+    const double rflop = quantile(risk_flops, 0.5), risk_ms = quantile(stage[4], 0.5);
+    j["risk_flops"] = rflop;
+    j["risk_gflops_per_s"] = risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0;
+    j["cycle_flops"] = flop + rflop;
     j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
     j["gemm_gflops_per_s_one_core"] = gemm;
     j["gemm_isa"] = gemm_isa;
     t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
       << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
       << threads << " thread(s); matrix product on one core (" << gemm_isa << "): " << gemm
-      << " GFLOP/s\n";
+      << " GFLOP/s\n"
+      << "  risk: " << rflop / 1e9 << " GFLOP counted ("
+      << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0)
+      << " GFLOP/s over the stage's span)\n";
   }
   emit(args, j, t.str());
   return 0;

@@ -75,6 +75,7 @@ struct InteractionStage::Impl {
     AlignedVector<float> ex, ey, ec, es, p, survival, cost;  // [samples]
     AlignedVector<float> mx, my, mc, ms, mw, running;        // [rollouts]
     AlignedVector<float> weights;                            // [agents, tokens, rollouts]
+    double evaluations = 0.0;  // (sample, step, agent, component) risk terms of the last cycle
   };
   std::vector<Scratch> scratch;
   Scratch diag;  // for diagnose()
@@ -349,6 +350,7 @@ Status InteractionStage::prepare(const Scene& scene, const Point2& origin) {
 
 Status InteractionStage::cluster(const SampleView& v, int active_clusters) {
   Impl& m = *impl_;
+  for (auto& sc : m.scratch) sc.evaluations = 0.0;  // risk terms are counted per cycle
   const bool clustered = uses_clusters(m.method);
   auto plan_of = [&](int g, int sample) {
     for (int t = 0; t < m.tokens; ++t) {
@@ -553,6 +555,7 @@ void InteractionStage::risk(int unit, const SampleView& v, float* risk_cost) {
                                 s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
                                 m.rollouts, s.p.data(), s.survival.data());
       }
+      s.evaluations += static_cast<double>(n) * m.rollouts;
     }
     for (int i = 0; i < n; ++i) {
       const float p = 1.0f - s.survival[i];
@@ -574,6 +577,15 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
     d.cluster_sizes[0] = samples;  // one group shared by every sample
   }
   d.counted_flops = m.sampler->counted_flops();
+  // Risk terms: per (sample, step, agent, component) the circle-pair
+  // distances (5 FLOP each: 2 sub, 1 mul, 1 fma, 1 min), the square root
+  // and scaling (2), the probability (table: floor, 2 loads, lerp = 4;
+  // quadrature: 20 nodes of ~80 FLOP) and the weighted sum (2).
+  const double per_term = 5.0 * m.geometry.ego_circles * m.geometry.agent_circles + 8.0 +
+                          (m.geometry.table != nullptr ? 0.0 : 1600.0);
+  double terms = 0.0;
+  for (const auto& sc : m.scratch) terms += sc.evaluations;
+  d.counted_risk_flops = m.opt.risk.estimator == RiskEstimator::kAnalytic ? terms * per_term : 0.0;
   d.intent_count = 0;
   std::fill(d.collision_profile.begin(), d.collision_profile.end(), 0.0);
   if (!m.sampler_status) return;

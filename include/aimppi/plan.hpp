@@ -63,7 +63,10 @@ struct Diagnostics {
   // Joint collision probability of the plan's trajectory at steps 1..T
   // against the predictions of the cluster carrying the most weight.
   std::vector<double> collision_profile;
-  double counted_flops = 0.0;  // predictor FLOPs of the cycle (counted)
+  double counted_flops = 0.0;       // predictor FLOPs of the cycle (counted)
+  double counted_risk_flops = 0.0;  // risk-stage FLOPs (analytic estimator; by formula per
+                                    // risk term, planner/interaction.cpp); rollout and
+                                    // tracking cost (~1 % of a W-ref cycle) are not counted
 };
 
 struct Plan {
