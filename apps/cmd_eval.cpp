@@ -48,7 +48,7 @@ and writes per-scenario tables in the paper's format (docs/evaluation.md).
   --jobs N           episodes at a time (default: all cores)
   --no-logs          do not keep the episode logs
   --no-shadow        do not run the unconditioned (b1) shadow beside ours
-  --samples M --clusters C --rollouts B --model FILE --budget-ms X
+  --samples M --clusters C --rollouts B --model FILE --budget-ms X --risk-exact
                      planner settings (defaults as `aimppi run`); --threads
                      sets the planner threads per episode (default 1)
   --json             print summary.json instead of the tables

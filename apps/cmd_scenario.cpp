@@ -56,6 +56,7 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
   --method NAME     planner method: ours (default), b1, b2, b3, b4, tracking
   --model FILE      predictor weights (default: models/garpm.safetensors)
   --samples M --clusters C --rollouts B --threads T --budget-ms X
+  --risk-exact      disk probability by quadrature per component, not the table
                     planner sizes (defaults 1024, 8, 16, all cores, no budget)
   --json            one JSON object on standard output
 )";

@@ -9,7 +9,8 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
   static const std::vector<std::string> names = {"method",   "model",   "samples",  "clusters",
-                                                 "rollouts", "threads", "budget-ms"};
+                                                 "rollouts", "threads", "budget-ms",
+                                                 "risk-exact"};
   return names;
 }
 
@@ -39,6 +40,8 @@ PlannerOptions planner_options(const Args& args, const std::string& default_meth
       static_cast<int>(args.get_int("rollouts", opt.prediction.rollouts, 1, 256));
   opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
   opt.budget.cycle_ms = args.get_double("budget-ms", 0.0, 0.0, 10000.0);
+  // The 20-node quadrature per mixture component instead of the table.
+  if (args.flag("risk-exact")) opt.risk.tabulated = false;
   return opt;
 }
 

@@ -1,12 +1,30 @@
 #include "workloads.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace aimppi::cli {
 
 namespace {
 constexpr double kLaneWidth = 3.5;
 constexpr double kLaneLength = 400.0;
+
+// Agent a of the recipe: spread over the lanes around the ego (lane
+// lanes / 2), 8 m apart, ahead and behind, 6 to 7.6 m/s, 2 s of history.
+AgentTrack recipe_agent(int a, int lanes) {
+  const int ego_lane = lanes / 2;
+  const int lane = (a % lanes == ego_lane) ? (a + 1) % lanes : a % lanes;
+  const double y = (lane - ego_lane) * kLaneWidth;
+  const double x = -32.0 + 8.0 * ((a * 5) % 9);
+  const double v = 6.0 + 0.4 * (a % 5);
+  AgentTrack t;
+  t.id = 100 + a;
+  for (int h = 0; h < 20; ++h) t.history.push_back({x - v * 0.1 * (19 - h), y, 0.0, v});
+  return t;
+}
 }  // namespace
 
 bool make_workload(const std::string& name, const std::string& model_path, Workload* out) {
@@ -64,17 +82,58 @@ bool make_workload(const std::string& name, const std::string& model_path, Workl
   for (double x = -50.0; x <= kLaneLength / 2; x += 5.0) w.scene.route.path.push_back({x, 0.0});
   w.scene.route.target_speed = 8.0;
   w.scene.ego = {0.0, 0.0, 0.0, 7.0, 0.0};
-  for (int a = 0; a < agents; ++a) {
-    // Spread over the lanes around the ego, 8 m apart, ahead and behind.
-    const int lane = (a % lanes == ego_lane) ? (a + 1) % lanes : a % lanes;
-    const double y = (lane - ego_lane) * kLaneWidth;
-    const double x = -32.0 + 8.0 * ((a * 5) % 9);
-    const double v = 6.0 + 0.4 * (a % 5);
-    AgentTrack t;
-    t.id = 100 + a;
-    for (int h = 0; h < 20; ++h) t.history.push_back({x - v * 0.1 * (19 - h), y, 0.0, v});
-    w.scene.agents.push_back(t);
+  for (int a = 0; a < agents; ++a) w.scene.agents.push_back(recipe_agent(a, lanes));
+  return true;
+}
+
+bool set_workload_agents(Workload& w, int n, std::string* why) {
+  const int lanes = static_cast<int>(w.map ? w.map->lanes.size() : 0);
+  if (w.scene.map == nullptr || lanes < 2) {
+    *why = "workload " + w.name + " has no agents to vary";
+    return false;
   }
+  auto& agents = w.scene.agents;
+  const int have = static_cast<int>(agents.size());
+  if (n <= have) {
+    // The n nearest to the ego (ties: recipe order), in recipe order.
+    std::vector<std::pair<double, int>> d(have);
+    for (int i = 0; i < have; ++i) {
+      const AgentPose& p = agents[i].history.back();
+      d[i] = {std::hypot(p.x - w.scene.ego.x, p.y - w.scene.ego.y), i};
+    }
+    std::stable_sort(d.begin(), d.end());
+    std::vector<bool> keep(have, false);
+    for (int i = 0; i < n; ++i) keep[d[i].second] = true;
+    std::vector<AgentTrack> kept;
+    for (int i = 0; i < have; ++i) {
+      if (keep[i]) kept.push_back(agents[i]);
+    }
+    agents = std::move(kept);
+  } else {
+    // The recipe continued (a = have, have + 1, ...), skipping the slots
+    // (lane, x) already taken: 9 positions in each lane but the ego's.
+    auto slot = [](const AgentTrack& t) {
+      const AgentPose& p = t.history.back();
+      return std::make_pair(std::lround(p.y / kLaneWidth), std::lround(p.x));
+    };
+    std::vector<std::pair<long, long>> used;
+    for (const auto& t : agents) used.push_back(slot(t));
+    const int slots = 9 * (lanes - 1);
+    for (int a = have; static_cast<int>(agents.size()) < n && a < have + 9 * lanes * 2; ++a) {
+      AgentTrack t = recipe_agent(a, lanes);
+      const auto s = slot(t);
+      if (std::find(used.begin(), used.end(), s) != used.end()) continue;
+      used.push_back(s);
+      agents.push_back(std::move(t));
+    }
+    if (static_cast<int>(agents.size()) < n) {
+      *why = "--agents " + std::to_string(n) + ": workload " + w.name + " has room for " +
+             std::to_string(static_cast<int>(agents.size())) + " agents (" +
+             std::to_string(slots) + " slots)";
+      return false;
+    }
+  }
+  w.options.prediction.max_agents = n;
   return true;
 }
 
