@@ -51,6 +51,8 @@ usage: aimppi bench [options]
   --cycles N        timed cycles (default 100)
   --warmup N        untimed cycles first (default 5)
   --model FILE      predictor weights (default: the shipped model)
+  --risk-exact      disk probability by quadrature per mixture component
+                    instead of the table built at setup (docs/planner.md)
   --json            one JSON object: median_ms, p99_ms, stage_median_ms,
                     predictor_flops, gemm_gflops_per_s_one_core, agents,
                     clusters, rollouts, chosen_tracking_median,
@@ -104,7 +106,7 @@ int bench(const Args& args) {
     return 0;
   }
   args.reject_unknown({"workload", "samples", "steps", "threads", "cycles", "json", "warmup",
-                       "model", "method", "clusters", "rollouts", "agents", "help"});
+                       "model", "method", "clusters", "rollouts", "agents", "risk-exact", "help"});
   const std::string name = args.get_string("workload", "tracking");
   Workload w;
   if (!make_workload(name, args.get_string("model", default_model_path()), &w)) {
@@ -116,6 +118,7 @@ int bench(const Args& args) {
     if (!parse_method(m, &opt.method)) throw UsageError{"--method = '" + m + "': unknown"};
   }
   const bool interaction = name != "tracking";
+  if (args.flag("risk-exact")) opt.risk.tabulated = false;  // the quadrature per component
   for (const char* o : {"clusters", "rollouts", "agents"}) {
     if (args.has(o) && !interaction) {
       throw UsageError{std::string("--") + o + ": only for the W-ref and W-large workloads"};

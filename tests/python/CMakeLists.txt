@@ -10,3 +10,12 @@ add_test(NAME python_sim
                  /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/python/tests
                  -p "test_sim_*.py" -v)
 set_tests_properties(python_sim PROPERTIES LABELS python TIMEOUT 300)
+
+# The PyTorch reference of the planning cycle (python/aimppi_reference,
+# python/tests/test_reference_*.py): needs torch, numpy and scipy from Debian's
+# interpreter; its whole-cycle tests load models/garpm.safetensors.
+add_test(NAME python_reference
+         COMMAND ${CMAKE_COMMAND} -E env ${_aimppi_py_env}
+                 /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/python/tests
+                 -p "test_reference_*.py" -v)
+set_tests_properties(python_reference PROPERTIES LABELS python TIMEOUT 600)
