@@ -53,6 +53,9 @@ usage: aimppi bench [options]
   --model FILE      predictor weights (default: the shipped model)
   --risk-exact      disk probability by quadrature per mixture component
                     instead of the table built at setup (docs/planner.md)
+  --bf16            the predictor's products with bf16 operands and float32
+                    sums (prediction.precision = bf16) where the CPU has
+                    AVX512_BF16; float32 without it ("bf16_active": false)
   --json            one JSON object: median_ms, p99_ms, stage_median_ms,
                     predictor_flops, gemm_gflops_per_s_one_core, agents,
                     clusters, rollouts, chosen_tracking_median,
@@ -106,7 +109,8 @@ int bench(const Args& args) {
     return 0;
   }
   args.reject_unknown({"workload", "samples", "steps", "threads", "cycles", "json", "warmup",
-                       "model", "method", "clusters", "rollouts", "agents", "risk-exact", "help"});
+                       "model", "method", "clusters", "rollouts", "agents", "risk-exact", "bf16",
+                       "help"});
   const std::string name = args.get_string("workload", "tracking");
   Workload w;
   if (!make_workload(name, args.get_string("model", default_model_path()), &w)) {
@@ -119,6 +123,10 @@ int bench(const Args& args) {
   }
   const bool interaction = name != "tracking";
   if (args.flag("risk-exact")) opt.risk.tabulated = false;  // the quadrature per component
+  if (args.flag("bf16")) opt.prediction.precision = Precision::kBf16;
+  const bool bf16_active = opt.prediction.precision == Precision::kBf16 && interaction &&
+                           opt.method != Method::kTrackingOnly &&
+                           engine::find_bf16_linear() != nullptr;
   for (const char* o : {"clusters", "rollouts", "agents"}) {
     if (args.has(o) && !interaction) {
       throw UsageError{std::string("--") + o + ": only for the W-ref and W-large workloads"};
@@ -206,6 +214,8 @@ int bench(const Args& args) {
   j["steps"] = opt.mppi.steps;
   j["threads"] = threads;
   j["kernel_isa"] = planner.kernel_isa();
+  j["precision"] = opt.prediction.precision == Precision::kBf16 ? "bf16" : "float32";
+  j["bf16_active"] = bf16_active;
   j["cycles"] = cycles;
   j["median_ms"] = median;
   j["p99_ms"] = p99;
@@ -216,7 +226,7 @@ int bench(const Args& args) {
   std::ostringstream t;
   t << "workload " << name << " (" << to_string(opt.method) << "): " << opt.mppi.samples
     << " samples x " << opt.mppi.steps << " steps, " << threads << " thread(s), kernels "
-    << planner.kernel_isa() << "\n"
+    << planner.kernel_isa() << (bf16_active ? ", predictor products bf16" : "") << "\n"
     << "  cycle median " << median << " ms, p99 " << p99 << " ms over " << cycles << " cycles\n";
   if (opt.method == Method::kTrackingOnly) {
     t << "  " << rate / 1e6 << " M rollout-steps/s (" << rate / threads / 1e6 << " M per core)\n";

@@ -14,10 +14,14 @@ set(_sources
 
 set(_dense_defs "")
 if(AIMPPI_SIMD AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-  list(APPEND _sources dense_avx2.cpp dense_avx512.cpp)
+  list(APPEND _sources dense_avx2.cpp dense_avx512.cpp dense_avx512bf16.cpp)
   set_source_files_properties(dense_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
   set_source_files_properties(dense_avx512.cpp PROPERTIES COMPILE_OPTIONS
     "-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mfma;-mavx2")
+  # The bf16 linear kernel (used only when the CPU reports AVX512_BF16 and
+  # the prediction options ask for it).
+  set_source_files_properties(dense_avx512bf16.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx512bf16;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mfma;-mavx2")
   set(_dense_defs AIMPPI_ENGINE_X86_ISA=1)
 endif()
 # `#pragma omp simd` (vectorised reductions) without the OpenMP runtime.

@@ -13,6 +13,7 @@
 // vectorised one (within a few ulp of std::exp).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string_view>
 #include <vector>
@@ -110,6 +111,39 @@ inline int select_scratch_ints(int top_k) {
   return 2 * top_k + 1;
 }
 
+// Reduced precision (optional, issue 7): the linear product with bf16
+// operands and float32 accumulation (AVX512_BF16's vdpbf16ps). Weights are
+// converted once (pack_bf16_weights) into the layout the instruction needs;
+// activations are rounded to bf16 (round to nearest even) on the fly per
+// call; bias, ReLU and the kAdd sum are applied in float32 as in `linear`.
+// Same contract as DenseKernels (no allocation: the converted rows live on
+// the stack). Accuracy: each operand carries an 8-bit significand (unit
+// roundoff u = 2^-8), so every product x_i w_i is off by at most
+// (2u + u^2) |x_i w_i| and a dot product of length k by at most
+// (2u + u^2) sum |x_i w_i|; with rounding errors of random sign the typical
+// error is ~u sqrt(2/3) (sum (x_i w_i)^2)^(1/2), i.e. it grows like
+// 2^-8 sqrt(k) of a typical term (float32: ~2^-24 sqrt(k)).
+struct Bf16LinearKernel {
+  const char* isa;  // "avx512bf16"
+  // y[n, out] (mode) x[n, in] w^T + b with wp = pack_bf16_weights(w [out, in]).
+  void (*linear)(const float* x, int ld_x, int n, int in, const std::uint16_t* wp, const float* b,
+                 int out, float* y, int ld_y, LinearMode mode);
+};
+
+// bf16 elements of the packed form of a [out, in] weight matrix: blocks of
+// 16 output rows, each [ceil(in / 2)][16][2] (pairs of consecutive inputs
+// interleaved per output row, zero padded in both directions).
+inline std::size_t bf16_packed_elements(int out, int in) {
+  return static_cast<std::size_t>((out + 15) / 16) * static_cast<std::size_t>((in + 1) / 2) * 32;
+}
+// Rounds w (finite floats) to bf16, nearest even, into that layout.
+void pack_bf16_weights(const float* w, int out, int in, std::uint16_t* wp);
+// float -> bf16 bits, round to nearest even (NaN stays a quiet NaN).
+std::uint16_t float_to_bf16(float f);
+// The bf16 kernel when compiled in and the CPU (and OS) support AVX512_BF16,
+// else nullptr: callers then keep the float32 `linear`.
+const Bf16LinearKernel* find_bf16_linear();
+
 // The best variant this CPU supports (chosen once).
 const DenseKernels& best_dense_kernels();
 // A variant by name, or nullptr when not compiled in or not supported here.
@@ -121,6 +155,7 @@ namespace detail {
 const DenseKernels& dense_kernels_baseline();
 const DenseKernels& dense_kernels_avx2();
 const DenseKernels& dense_kernels_avx512();
+const Bf16LinearKernel& bf16_linear_avx512();
 }  // namespace detail
 
 }  // namespace aimppi::engine

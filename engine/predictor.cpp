@@ -105,7 +105,7 @@ void Workspace::allocate(const ModelArch& a, int max_rows, int max_segments) {
   flops = 0.0;
 }
 
-Status Predictor::init(const Model& model, std::string_view isa) {
+Status Predictor::init(const Model& model, std::string_view isa, bool bf16) {
   if (!model.loaded()) return Status(StatusCode::kModelError, "predictor: the model is not loaded");
   model_ = &model;
   k_ = isa.empty() ? &best_dense_kernels() : find_dense_kernels(isa);
@@ -159,6 +159,37 @@ Status Predictor::init(const Model& model, std::string_view isa) {
       }
     }
   }
+  // bf16 copies of the products' weights (inputs of 16 or more; the 3- and
+  // 4-feature input layers stay float32: negligible work, raw features).
+  bf_ = bf16 ? find_bf16_linear() : nullptr;
+  ffn1_bf_.assign(a.layers, Packed{});
+  ffn2_bf_.assign(a.layers, Packed{});
+  motion2_bf_.clear();
+  map2_bf_.clear();
+  head_bf_.clear();
+  if (bf_ != nullptr) {
+    auto pack = [](const float* src, int out, int in, Packed* dst) {
+      dst->assign(bf16_packed_elements(out, in), 0);
+      pack_bf16_weights(src, out, in, dst->data());
+    };
+    for (int l = 0; l < a.layers; ++l) {
+      for (int kind = 0; kind < 3; ++kind) {
+        Block& b = blocks_[l * 3 + kind];
+        pack(b.wcat.data(), b.proj, d, &b.wcat_bf);
+        pack(b.wga.data(), d, d, &b.wga_bf);
+        pack(b.w->out_w, d, d, &b.out_bf);
+        if (kind == kMap) {
+          pack(b.w->k_w, d, d, &b.k_bf);
+          pack(b.w->v_w, d, d, &b.v_bf);
+        }
+      }
+      pack(w.layers[l].ffn1_w, a.ffn, d, &ffn1_bf_[l]);
+      pack(w.layers[l].ffn2_w, d, a.ffn, &ffn2_bf_[l]);
+    }
+    pack(w.motion2_w, d, d, &motion2_bf_);
+    pack(w.map2_w, d, d, &map2_bf_);
+    pack(w.head_w, a.vocab, d, &head_bf_);
+  }
   resize(edge_wt_, static_cast<std::size_t>(kEdgeFeatures) * eh);
   for (int c = 0; c < eh; ++c) {
     for (int q = 0; q < kEdgeFeatures; ++q) edge_wt_[q * eh + c] = w.edge_w[c * kEdgeFeatures + q];
@@ -183,7 +214,8 @@ double Predictor::encode_map(const MapSegment* seg, int count, MapCache* c) cons
   if (count == 0) return 0.0;
   k_->linear(c->features.data(), kMapFeatures, count, kMapFeatures, w.map1_w, w.map1_b, d,
              c->tmp.data(), d, LinearMode::kSetRelu);
-  k_->linear(c->tmp.data(), d, count, d, w.map2_w, w.map2_b, d, c->m.data(), d, LinearMode::kSet);
+  linear(c->tmp.data(), d, count, d, w.map2_w, map2_bf_, w.map2_b, d, c->m.data(), d,
+         LinearMode::kSet);
   for (int j = 0; j < count; ++j) {
     const float* t = w.type_table + static_cast<std::size_t>(seg[j].type) * d;
     float* mj = &c->m[static_cast<std::size_t>(j) * d];
@@ -192,11 +224,12 @@ double Predictor::encode_map(const MapSegment* seg, int count, MapCache* c) cons
   const std::size_t layer_stride = static_cast<std::size_t>(c->capacity) * d;
   for (int l = 0; l < a.layers; ++l) {
     const BlockWeights& b = w.layers[l].map;
+    const Block& pb = blocks_[l * 3 + kMap];
     k_->layer_norm(c->m.data(), d, count, d, b.ln_src_w, b.ln_src_b, c->mn.data(), d);
-    k_->linear(c->mn.data(), d, count, d, b.k_w, b.k_b, d, &c->keys[l * layer_stride], d,
-               LinearMode::kSet);
-    k_->linear(c->mn.data(), d, count, d, b.v_w, b.v_b, d, &c->values[l * layer_stride], d,
-               LinearMode::kSet);
+    linear(c->mn.data(), d, count, d, b.k_w, pb.k_bf, b.k_b, d, &c->keys[l * layer_stride], d,
+           LinearMode::kSet);
+    linear(c->mn.data(), d, count, d, b.v_w, pb.v_bf, b.v_b, d, &c->values[l * layer_stride], d,
+           LinearMode::kSet);
   }
   return 2.0 * count * (kMapFeatures * d + d * d) + a.layers * 4.0 * count * d * d;
 }
@@ -290,7 +323,7 @@ void Predictor::attention_block(const Block& b, int layer, int kind, int slot, c
   // xn = LN_dst(x); proj = [q | k | v | gate-xn part + gate bias] (self
   // blocks) or [q | gate-xn part + gate bias] (map block): one product.
   k_->layer_norm(x, d, n, d, w.ln_dst_w, w.ln_dst_b, xn, d);
-  k_->linear(xn, d, n, d, b.wcat.data(), b.bcat.data(), P, proj, P, LinearMode::kSet);
+  linear(xn, d, n, d, b.wcat.data(), b.wcat_bf, b.bcat.data(), P, proj, P, LinearMode::kSet);
 
   AttentionArgs at;
   at.n = n;
@@ -346,10 +379,10 @@ void Predictor::attention_block(const Block& b, int layer, int kind, int slot, c
     std::memcpy(z + static_cast<std::size_t>(i) * d,
                 proj + static_cast<std::size_t>(i) * P + gate_col, sizeof(float) * d);
   }
-  k_->linear(agg, d, n, d, b.wga.data(), nullptr, d, z, d, LinearMode::kAdd);
+  linear(agg, d, n, d, b.wga.data(), b.wga_bf, nullptr, d, z, d, LinearMode::kAdd);
   k_->gate(z, d, agg, d, n, d);
   // x += Wo (g * agg) + bo.
-  k_->linear(z, d, n, d, w.out_w, w.out_b, d, x, d, LinearMode::kAdd);
+  linear(z, d, n, d, w.out_w, b.out_bf, w.out_b, d, x, d, LinearMode::kAdd);
 
   double edges = 0.0;
   for (int i = 0; i < n; ++i) edges += e->counts[i];
@@ -396,7 +429,7 @@ void Predictor::forward(int step, const MapCache& map, Workspace* ws) const {
   float* h = ws->hidden.data();
   k_->linear(mf, kMotionFeatures, n, kMotionFeatures, w.motion1_w, w.motion1_b, d, h, d,
              LinearMode::kSetRelu);
-  k_->linear(h, d, n, d, w.motion2_w, w.motion2_b, d, x, d, LinearMode::kSet);
+  linear(h, d, n, d, w.motion2_w, motion2_bf_, w.motion2_b, d, x, d, LinearMode::kSet);
   for (int i = 0; i < n; ++i) {
     const float* t = w.token_table + static_cast<std::size_t>(ws->token[i]) * d;
     const float* g = w.ego_table + static_cast<std::size_t>(ws->ego[i] ? 1 : 0) * d;
@@ -412,13 +445,14 @@ void Predictor::forward(int step, const MapCache& map, Workspace* ws) const {
     // x += Linear(ffn -> d)(ReLU(Linear(d -> ffn)(LN(x)))).
     const LayerWeights& lw = w.layers[l];
     k_->layer_norm(x, d, n, d, lw.ffn_ln_w, lw.ffn_ln_b, ws->xn.data(), d);
-    k_->linear(ws->xn.data(), d, n, d, lw.ffn1_w, lw.ffn1_b, a.ffn, h, a.ffn, LinearMode::kSetRelu);
-    k_->linear(h, a.ffn, n, a.ffn, lw.ffn2_w, lw.ffn2_b, d, x, d, LinearMode::kAdd);
+    linear(ws->xn.data(), d, n, d, lw.ffn1_w, ffn1_bf_[l], lw.ffn1_b, a.ffn, h, a.ffn,
+           LinearMode::kSetRelu);
+    linear(h, a.ffn, n, a.ffn, lw.ffn2_w, ffn2_bf_[l], lw.ffn2_b, d, x, d, LinearMode::kAdd);
     ws->flops += 4.0 * n * d * a.ffn;
   }
   k_->layer_norm(x, d, n, d, w.head_ln_w, w.head_ln_b, ws->xn.data(), d);
-  k_->linear(ws->xn.data(), d, n, d, w.head_w, w.head_b, a.vocab, ws->logits.data(), a.vocab,
-             LinearMode::kSet);
+  linear(ws->xn.data(), d, n, d, w.head_w, head_bf_, w.head_b, a.vocab, ws->logits.data(), a.vocab,
+         LinearMode::kSet);
   ws->flops += 2.0 * n * d * a.vocab;
 }
 

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <string_view>
+#include <vector>
 
 #include "aimppi/status.hpp"
 #include "engine/dense.hpp"
@@ -86,11 +87,16 @@ struct Workspace {
 class Predictor {
  public:
   // Packs the weights for the dense kernels; isa "" picks the best variant.
-  Status init(const Model& model, std::string_view isa);
+  // bf16: the products of the network whose input is at least 16 wide run
+  // with bf16 operands (Bf16LinearKernel) when this CPU has AVX512_BF16;
+  // without it (or with bf16 false) everything stays float32, no error.
+  Status init(const Model& model, std::string_view isa, bool bf16 = false);
 
   const ModelArch& arch() const { return model_->arch(); }
   const Vocabulary& vocab() const { return vocab_; }
   const DenseKernels& kernels() const { return *k_; }
+  // The bf16 kernel in use, or nullptr (float32 throughout).
+  const Bf16LinearKernel* bf16_kernel() const { return bf_; }
 
   // Map features and per-layer keys/values of `count` segments. Returns the
   // counted FLOPs.
@@ -102,10 +108,13 @@ class Predictor {
   void forward(int step, const MapCache& map, Workspace* ws) const;
 
  private:
+  // bf16 weights (pack_bf16_weights) of one product; empty: float32.
+  using Packed = Buffer<std::uint16_t>;
   struct Block {
-    Buffer<float> wcat, bcat;  // [proj, d], [proj]: q (| k | v) | gate-xn part
-    Buffer<float> wga;         // [d, d] gate weights acting on agg
-    Buffer<float> ke_wt;       // [heads, eh, dh]: Wke per head, transposed
+    Buffer<float> wcat, bcat;                    // [proj, d], [proj]: q (| k | v) | gate-xn part
+    Buffer<float> wga;                           // [d, d] gate weights acting on agg
+    Packed wcat_bf, wga_bf, out_bf, k_bf, v_bf;  // k_bf, v_bf: map block (encode_map)
+    Buffer<float> ke_wt;                         // [heads, eh, dh]: Wke per head, transposed
     const BlockWeights* w = nullptr;
     int proj = 0;  // 4d (temporal, agent) or 2d (map)
   };
@@ -113,8 +122,22 @@ class Predictor {
                        Workspace* ws) const;
   void edges(int step, const MapCache& map, Workspace* ws) const;
 
+  // y (mode) x w^T + b: the bf16 kernel when wp holds packed weights, else
+  // the float32 one.
+  void linear(const float* x, int ld_x, int n, int in, const float* w, const Packed& wp,
+              const float* b, int out, float* y, int ld_y, LinearMode mode) const {
+    if (bf_ != nullptr && !wp.empty()) {
+      bf_->linear(x, ld_x, n, in, wp.data(), b, out, y, ld_y, mode);
+    } else {
+      k_->linear(x, ld_x, n, in, w, b, out, y, ld_y, mode);
+    }
+  }
+
   const Model* model_ = nullptr;
   const DenseKernels* k_ = nullptr;
+  const Bf16LinearKernel* bf_ = nullptr;
+  std::vector<Packed> ffn1_bf_, ffn2_bf_;  // [layers]
+  Packed motion2_bf_, map2_bf_, head_bf_;
   Vocabulary vocab_;
   std::vector<Block> blocks_;  // [layers * 3]: temporal, map, agent
   Buffer<float> edge_wt_;      // [6, eh]

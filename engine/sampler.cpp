@@ -129,7 +129,7 @@ Sampler::Sampler(const Model& model, const SamplerOptions& options)
   m.o = options;
   m.setup = options.validate();
   if (!m.setup) return;
-  m.setup = m.predictor.init(model, options.isa);
+  m.setup = m.predictor.init(model, options.isa, options.bf16);
   if (!m.setup) return;
   const ModelArch& a = model.arch();
   const SamplerOptions& o = m.o;
@@ -171,6 +171,10 @@ const Status& Sampler::setup_status() const {
 const SamplerOptions& Sampler::options() const {
   return impl_->o;
 }
+bool Sampler::bf16() const {
+  return impl_->setup && impl_->predictor.bf16_kernel() != nullptr;
+}
+
 const char* Sampler::isa() const {
   return impl_->setup ? impl_->predictor.kernels().isa : "none";
 }

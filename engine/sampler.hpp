@@ -60,6 +60,7 @@ struct SamplerOptions {
   EgoMode ego = EgoMode::kForced;
   int workers = 2;             // workspaces = groups computed at once, in [1, 64]
   std::string isa;             // dense kernels: "" best, "baseline", "avx2", "avx512"
+  bool bf16 = false;           // bf16 products where the CPU has AVX512_BF16 (Predictor::init)
   bool record_logits = false;  // keep every step's logits in the output (tests)
 
   Status validate() const;
@@ -118,6 +119,7 @@ class Sampler {
   const Status& setup_status() const;
   const SamplerOptions& options() const;
   const char* isa() const;  // the dense kernels in use
+  bool bf16() const;        // whether the bf16 products are in use
 
   Status prepare(const SamplerInput& input);
   Status run_group(int group);

@@ -158,6 +158,7 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   so.greedy = o.method == Method::kUnimodal;
   so.ego = o.method == Method::kPredictThenPlan ? engine::EgoMode::kFree : engine::EgoMode::kForced;
   so.workers = std::max(1, threads);
+  so.bf16 = p.precision == Precision::kBf16;
   m.sampler = std::make_unique<engine::Sampler>(model, so);
   if (!m.sampler->setup_status()) return m.sampler->setup_status();
 

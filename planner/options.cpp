@@ -111,7 +111,11 @@ Status PredictionOptions::validate() const {
   if (!(s = check_range("prediction.map_radius", map_radius, 1e-3, 1000.0))) return s;
   if (!(s = check_range("prediction.top_k", top_k, 0, 4096))) return s;
   if (!(s = check_range("prediction.temperature", temperature, 1e-3, 100.0))) return s;
-  return check_range("prediction.kmeans_iterations", kmeans_iterations, 0, 100);
+  if (!(s = check_range("prediction.kmeans_iterations", kmeans_iterations, 0, 100))) return s;
+  if (precision != Precision::kFloat32 && precision != Precision::kBf16) {
+    return Status(StatusCode::kInvalidOption, "prediction.precision: unknown value");
+  }
+  return Status::ok();
 }
 
 Status RiskOptions::validate() const {

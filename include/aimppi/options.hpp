@@ -84,6 +84,13 @@ std::string_view to_string(Method method);
 bool parse_method(std::string_view name, Method* out);
 
 // The predictor and the nested sampling.
+// Arithmetic of the predictor's dense products (docs/performance.md).
+enum class Precision : std::uint8_t {
+  kFloat32 = 0,  // float32 throughout (default)
+  kBf16,         // bf16 operands, float32 sums, where the CPU has AVX512_BF16
+                 // (chosen at setup; float32 without it, no error)
+};
+
 struct PredictionOptions {
   std::string model_path;      // safetensors file of the predictor (needed unless kTrackingOnly)
   int clusters = 8;            // C, k-means clusters of the samples, 1..64
@@ -95,6 +102,7 @@ struct PredictionOptions {
   int top_k = 8;               // top-K sampling (0 = whole vocabulary), 0..4096
   double temperature = 1.0;    // sampling temperature, (0, 100]
   int kmeans_iterations = 4;   // Lloyd iterations after the seeded k-means++ start, 0..100
+  Precision precision = Precision::kFloat32;  // of the predictor's products (see Precision)
   Status validate() const;
 };
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -281,6 +283,102 @@ TEST(DenseDispatch, FindsVariants) {
   EXPECT_EQ(find_dense_kernels("nonsense"), nullptr);
   EXPECT_STREQ(usable_dense_kernels().front()->isa, "baseline");
   EXPECT_EQ(&best_dense_kernels(), usable_dense_kernels().back());
+}
+
+// bf16 (issue 7). Rounding: bf16 keeps an 8-bit significand, unit roundoff
+// u = 2^-8, so each product x_i w_i is off by at most (2u + u^2) |x_i w_i|.
+TEST(DenseBf16, RoundsToNearestEven) {
+  EXPECT_EQ(float_to_bf16(1.0f), 0x3f80);
+  EXPECT_EQ(float_to_bf16(-2.0f), 0xc000);
+  EXPECT_EQ(float_to_bf16(1.0f + 0x1p-8f), 0x3f80);      // tie, down to even
+  EXPECT_EQ(float_to_bf16(1.0f + 3 * 0x1p-8f), 0x3f82);  // tie, up to even
+  EXPECT_EQ(float_to_bf16(1.0f + 0x1p-8f + 0x1p-20f), 0x3f81);
+  EXPECT_EQ(float_to_bf16(0.0f), 0);
+  const std::uint16_t nan = float_to_bf16(std::nanf(""));
+  EXPECT_EQ(nan & 0x7f80, 0x7f80);
+  EXPECT_NE(nan & 0x7f, 0);
+}
+
+float bf16_value(float f) {
+  const std::uint32_t u = static_cast<std::uint32_t>(float_to_bf16(f)) << 16;
+  float r;
+  std::memcpy(&r, &u, sizeof(r));
+  return r;
+}
+
+// The bf16 kernel against (1) the float32 kernel, within the worst-case
+// bound (2u + u^2) sum |x_i w_i| (+ the float32 kernel's own tolerance), and
+// (2) a double sum of the bf16-rounded operands, within float32 summation
+// error (1e-5 of sum |x~_i w~_i|): that checks the packing and the rounding
+// exactly. Also the typical error: the RMS of err / (sum (x_i w_i)^2)^(1/2)
+// stays below 2u (random rounding errors give ~u sqrt(2/3) ~ 0.8 u), i.e. the
+// error grows like 2^-8 sqrt(k).
+TEST(DenseBf16, LinearAgainstFloat32) {
+  const Bf16LinearKernel* bk = find_bf16_linear();
+  if (bk == nullptr) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  const DenseKernels& fk = best_dense_kernels();
+  std::mt19937 g(11);
+  constexpr double u = 0x1p-8;
+  // The model's shapes (144 rows = 16 rollouts x 9 agents; d 64, ffn 128,
+  // projections 256 / 128, vocabulary 512, 197 map segments) and edge cases:
+  // n = 0, 1, rows not a multiple of the tile (6), odd and tiny `in`, `out`
+  // not a multiple of 16, inputs longer than one chunk (2048).
+  const int shapes[][3] = {{144, 64, 256}, {144, 64, 128}, {144, 64, 64},  {144, 128, 64},
+                           {144, 64, 512}, {197, 64, 64},  {0, 4, 4},      {1, 1, 1},
+                           {1, 64, 512},   {17, 3, 64},    {7, 33, 100},   {31, 500, 7},
+                           {5, 65, 17},    {3, 2500, 20},  {13, 4097, 33}, {2, 0, 5}};
+  double sq = 0.0;
+  long count = 0;
+  for (const auto& s : shapes) {
+    const int n = s[0], in = s[1], out = s[2], ldx = in + 3, ldy = out + 5;
+    const auto x = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldx, g);
+    const auto w = rnd(static_cast<std::size_t>(out) * std::max(in, 1), g, 0.3f);
+    const auto b = rnd(out, g);
+    std::vector<std::uint16_t> wp(bf16_packed_elements(out, in));
+    pack_bf16_weights(w.data(), out, in, wp.data());
+    for (LinearMode mode : {LinearMode::kSet, LinearMode::kSetRelu, LinearMode::kAdd}) {
+      for (const float* bias : {b.data(), static_cast<const float*>(nullptr)}) {
+        auto y = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldy, g);
+        const auto y0 = y;
+        auto yf = y;
+        bk->linear(x.data(), ldx, n, in, wp.data(), bias, out, y.data(), ldy, mode);
+        fk.linear(x.data(), ldx, n, in, w.data(), bias, out, yf.data(), ldy, mode);
+        for (int i = 0; i < n; ++i) {
+          for (int o = 0; o < out; ++o) {
+            double abs_sum = 0.0, sq_sum = 0.0, rounded = bias ? bias[o] : 0.0, rabs = 0.0;
+            for (int c = 0; c < in; ++c) {
+              const double xv = x[i * ldx + c], wv = w[o * in + c];
+              abs_sum += std::abs(xv * wv);
+              sq_sum += xv * wv * xv * wv;
+              const double p =
+                  static_cast<double>(bf16_value(x[i * ldx + c])) * bf16_value(w[o * in + c]);
+              rounded += p;
+              rabs += std::abs(p);
+            }
+            if (mode == LinearMode::kAdd) rounded += y0[i * ldy + o];
+            if (mode == LinearMode::kSetRelu) rounded = std::max(0.0, rounded);
+            const double got = y[i * ldy + o], f32 = yf[i * ldy + o];
+            ASSERT_LE(std::abs(got - f32), (2 * u + u * u) * abs_sum + 1e-4 * (1.0 + std::sqrt(in)))
+                << n << "x" << in << "x" << out << " row " << i << " col " << o;
+            ASSERT_NEAR(got, rounded, 1e-5 * (1.0 + rabs + std::abs(rounded)))
+                << n << "x" << in << "x" << out << " row " << i << " col " << o;
+            if (mode == LinearMode::kSet && sq_sum > 0.0) {
+              sq += (got - f32) * (got - f32) / sq_sum;
+              ++count;
+            }
+          }
+          for (int o = out; o < ldy; ++o) ASSERT_EQ(y[i * ldy + o], y0[i * ldy + o]);
+        }
+        for (std::size_t r = static_cast<std::size_t>(n) * ldy; r < y.size(); ++r) {
+          ASSERT_EQ(y[r], y0[r]);  // rows beyond n untouched (n = 0)
+        }
+      }
+    }
+  }
+  const double rms = std::sqrt(sq / std::max<long>(count, 1));
+  std::printf("[ bf16 ] %ld outputs: RMS of error / (sum (x w)^2)^(1/2) = %.3e = %.2f u\n", count,
+              rms, rms / u);
+  EXPECT_LT(rms, 2 * u);
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/dense.hpp"
 #include "engine/map_tokens.hpp"
 #include "engine/sampler.hpp"
 #include "engine/tokens.hpp"
@@ -40,6 +41,8 @@ using nlohmann::json;
 constexpr double kLogitTol = 1e-4;  // relative to the row's scale
 constexpr double kPoseTol = 1e-3;   // m and rad (float32 world coordinates)
 constexpr double kLogLikTol = 1e-4;
+// bf16 products: logits relative to the row's scale (see check_fixture).
+constexpr double kBf16LogitTol = 3e-2;  // measured 1.3e-2 on the shipped fixture
 
 std::string fixtures_dir() {
   const char* env = std::getenv("AIMPPI_FIXTURES_DIR");
@@ -79,7 +82,7 @@ struct Case {
 
 // Runs the sampler on the fixture's inputs: rollouts of one group.
 void run(const Case& c, bool greedy, bool forced, int rollouts, Sampler** out_sampler,
-         std::unique_ptr<Sampler>* keep) {
+         std::unique_ptr<Sampler>* keep, bool bf16 = false) {
   SamplerOptions o;
   o.groups = 1;
   o.rollouts = rollouts;
@@ -93,6 +96,7 @@ void run(const Case& c, bool greedy, bool forced, int rollouts, Sampler** out_sa
   o.ego = forced ? EgoMode::kForced : EgoMode::kFree;
   o.record_logits = true;
   o.workers = 1;
+  o.bf16 = bf16;
   *keep = std::make_unique<Sampler>(c.model, o);
   Sampler& s = **keep;
   ASSERT_TRUE(s.setup_status().is_ok()) << s.setup_status().message();
@@ -293,6 +297,68 @@ void check_fixture(const fs::path& path) {
       "rel. logit diff %.2e; token mismatches greedy %d, sampled %d (min_cdf_margin %.1e)\n",
       path.filename().c_str(), c.A, c.h, c.K, c.V, c.map.size(), worst, greedy_mismatches,
       sampled_mismatches, j.value("min_cdf_margin", 0.0));
+
+  // bf16 products (issue 7), where the CPU has them: a measurement against
+  // the same PyTorch (float32) fixtures. Greedy tokens are counted, not
+  // required to match (a near-tie of the two best logits may flip under
+  // bf16 rounding; after a flip the rollouts diverge, so logits are compared
+  // only up to the first differing step). The logits must stay within
+  // kBf16LogitTol of the row's scale.
+  if (find_bf16_linear() == nullptr) {
+    std::printf("[ parity ] bf16: not measured (this CPU has no AVX512_BF16)\n");
+    return;
+  }
+  run(c, /*greedy=*/true, /*forced=*/true, 1, &s, &keep, /*bf16=*/true);
+  ASSERT_NE(s, nullptr);
+  ASSERT_TRUE(s->bf16());
+  const SamplerOutput& bo = s->output();
+  int first_diff = c.K, bf_greedy_mismatches = 0;
+  for (int a = 0; a < c.A; ++a) {
+    for (int k = 0; k < c.K; ++k) {
+      if (bo.tokens[bo.token_index(0, a, k, 0)] != g["tokens"][a][k].get<int>()) {
+        ++bf_greedy_mismatches;
+        first_diff = std::min(first_diff, k);
+      }
+    }
+  }
+  double bf_worst = 0.0, bf_mean = 0.0;
+  long cnt = 0;
+  for (int a = 0; a < c.A; ++a) {
+    for (int k = 0; k <= std::min(first_diff, c.K - 1); ++k) {
+      const float* cl = bo.logits + (static_cast<std::size_t>(k) * c.A + a) * c.V;
+      const json& pl = g["logits"][a][k];
+      double scale = 1.0;
+      for (int v = 0; v < c.V; ++v) scale = std::max(scale, std::abs(pl[v].get<double>()));
+      for (int v = 0; v < c.V; ++v) {
+        const double r = std::abs(cl[v] - pl[v].get<double>()) / scale;
+        bf_worst = std::max(bf_worst, r);
+        bf_mean += r;
+        ++cnt;
+      }
+    }
+  }
+  bf_mean /= std::max<long>(cnt, 1);
+  int bf_sampled_mismatches = 0;
+  for (bool forced : {true, false}) {
+    run(c, /*greedy=*/false, forced, c.R, &s, &keep, /*bf16=*/true);
+    ASSERT_NE(s, nullptr);
+    const json& e = ex[forced ? "sampled" : "sampled_free_ego"];
+    for (int b = 0; b < c.R; ++b) {
+      for (int a = 0; a < c.A; ++a) {
+        for (int k = 0; k < c.K; ++k) {
+          bf_sampled_mismatches += s->output().tokens[s->output().token_index(0, a, k, b)] !=
+                                   e["tokens"][b][a][k].get<int>();
+        }
+      }
+    }
+  }
+  std::printf(
+      "[ parity ] bf16 %s: max rel. logit diff %.2e (mean %.2e) over steps 0..%d; greedy token "
+      "mismatches %d of %d, sampled %d of %d\n",
+      path.filename().c_str(), bf_worst, bf_mean, std::min(first_diff, c.K - 1),
+      bf_greedy_mismatches, c.A * c.K, bf_sampled_mismatches, 2 * c.R * c.A * c.K);
+  EXPECT_LE(bf_worst, kBf16LogitTol)
+      << "bf16: largest logit difference relative to the row's scale";
 }
 
 TEST(Parity, GoldenFixtures) {
