@@ -66,9 +66,9 @@ def _median(v):
     return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
 
 
-def run_cpp(exe, workload, cycles, warmup, threads, model):
+def run_cpp(exe, workload, cycles, warmup, threads, model, extra=()):
     cmd = [exe, "bench", "--workload", workload, "--cycles", str(cycles), "--warmup",
-           str(warmup), "--threads", str(threads), "--json"]
+           str(warmup), "--threads", str(threads), "--json", *extra]
     if model:
         cmd += ["--model", model]
     out = subprocess.run(cmd, env=_cpp_env(), capture_output=True, text=True, check=True)
@@ -118,6 +118,9 @@ def main(argv=None):
     ap.add_argument("--quality-exe", default=None,
                     help="only for an aimppi bench whose JSON lacks the chosen-plan fields")
     ap.add_argument("--model", default=os.path.join(root, "models", "garpm.safetensors"))
+    ap.add_argument("--cpp-args", default="",
+                    help="extra arguments of aimppi bench, e.g. '--bf16' (the PyTorch side "
+                         "stays float32)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
 
@@ -134,7 +137,8 @@ def main(argv=None):
             order = ("cpp", "torch") if r % 2 == 0 else ("torch", "cpp")
             for side in order:
                 if side == "cpp":
-                    cpp.append(run_cpp(a.exe, w, a.cycles, a.warmup, a.threads, a.model))
+                    cpp.append(run_cpp(a.exe, w, a.cycles, a.warmup, a.threads, a.model,
+                                       a.cpp_args.split()))
                 else:
                     ref.append(run_torch(model, w, a.cycles, a.warmup))
                 if not a.json:
