@@ -22,7 +22,8 @@ RUNS = 2
 
 def eval_cmd(out, *extra):
     return [EXE, "eval", "--out", out, "--runs", str(RUNS), "--methods", ",".join(METHODS),
-            "--scenarios", ",".join(SCENARIOS), "--samples", "256", "--jobs", "2", *extra]
+            "--scenarios", ",".join(SCENARIOS), "--samples", "256", "--clusters", "2",
+            "--rollouts", "4", "--jobs", "2", *extra]
 
 
 class EvalSmoke(unittest.TestCase):
@@ -103,7 +104,7 @@ class EvalSmoke(unittest.TestCase):
         return out
 
     def test_3_other_settings_refused(self):
-        r = subprocess.run(eval_cmd(self.out, "--rollouts", "4"), capture_output=True, text=True,
+        r = subprocess.run(eval_cmd(self.out, "--rollouts", "8"), capture_output=True, text=True,
                            timeout=60)
         self.assertEqual(r.returncode, 2)
         self.assertIn("other settings", r.stderr)
