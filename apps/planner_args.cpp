@@ -8,9 +8,8 @@ namespace aimppi::cli {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
-  static const std::vector<std::string> names = {"method",   "model",   "samples",  "clusters",
-                                                 "rollouts", "threads", "budget-ms",
-                                                 "risk-exact"};
+  static const std::vector<std::string> names = {"method",   "model",   "samples",   "clusters",
+                                                 "rollouts", "threads", "budget-ms", "risk-exact"};
   return names;
 }
 

@@ -128,8 +128,8 @@ bool set_workload_agents(Workload& w, int n, std::string* why) {
     }
     if (static_cast<int>(agents.size()) < n) {
       *why = "--agents " + std::to_string(n) + ": workload " + w.name + " has room for " +
-             std::to_string(static_cast<int>(agents.size())) + " agents (" +
-             std::to_string(slots) + " slots)";
+             std::to_string(static_cast<int>(agents.size())) + " agents (" + std::to_string(slots) +
+             " slots)";
       return false;
     }
   }
