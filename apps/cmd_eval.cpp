@@ -22,6 +22,7 @@
 #include "aimppi/sim/planner_controller.hpp"
 #include "commands.hpp"
 #include "eval_tables.hpp"
+#include "metrics_json.hpp"
 #include "planner_args.hpp"
 
 namespace aimppi::cli {
@@ -70,26 +71,6 @@ std::string read_text(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-nlohmann::json num(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-nlohmann::json metrics_json(const sim::Metrics& m) {
-  return {{"mean_velocity", m.mean_velocity},
-          {"task_done", m.task_done},
-          {"task_time", num(m.task_time)},
-          {"gap_after_merge", num(m.gap_after_merge)},
-          {"target_vehicle", m.target_vehicle},
-          {"collision", m.collision},
-          {"collision_time", num(m.collision_time)},
-          {"deadlock", m.deadlock},
-          {"deadlock_reason", std::string(sim::to_string(m.deadlock_reason))},
-          {"max_stopped_time", m.max_stopped_time},
-          {"travelled_distance", m.travelled_distance},
-          {"duration", m.duration},
-          {"termination", std::string(sim::to_string(m.termination))}};
 }
 
 // Mean and maximum of one logged channel, and how many steps it was nonzero.

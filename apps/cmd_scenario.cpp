@@ -13,15 +13,12 @@
 #include "aimppi/sim/metrics.hpp"
 #include "aimppi/sim/planner_controller.hpp"
 #include "commands.hpp"
+#include "metrics_json.hpp"
 #include "planner_args.hpp"
 
 namespace aimppi::cli {
 
 namespace {
-
-nlohmann::json number_or_null(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
 
 std::string fmt(double v, const char* unit, int prec = 2) {
   if (!std::isfinite(v)) return "-";
@@ -56,8 +53,8 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
   --method NAME     planner method: ours (default), b1, b2, b3, b4, tracking
   --model FILE      predictor weights (default: models/garpm.safetensors)
   --samples M --clusters C --rollouts B --threads T --budget-ms X
-  --risk-exact      disk probability by quadrature per component, not the table
                     planner sizes (defaults 1024, 8, 16, all cores, no budget)
+  --risk-exact      disk probability by quadrature per component, not the table
   --json            one JSON object on standard output
 )";
 
@@ -119,21 +116,7 @@ int run_scenario(const Args& args) {
   }
   const sim::Metrics m = sim::compute_metrics(scenario, log);
 
-  nlohmann::json metrics = {
-      {"mean_velocity", m.mean_velocity},
-      {"task_done", m.task_done},
-      {"task_time", number_or_null(m.task_time)},
-      {"gap_after_merge", number_or_null(m.gap_after_merge)},
-      {"target_vehicle", m.target_vehicle},
-      {"collision", m.collision},
-      {"collision_time", number_or_null(m.collision_time)},
-      {"collided_with", m.collision ? nlohmann::json(m.collided_with) : nlohmann::json(nullptr)},
-      {"deadlock", m.deadlock},
-      {"deadlock_reason", std::string(sim::to_string(m.deadlock_reason))},
-      {"max_stopped_time", m.max_stopped_time},
-      {"travelled_distance", m.travelled_distance},
-      {"duration", m.duration},
-      {"termination", std::string(sim::to_string(m.termination))}};
+  const nlohmann::json metrics = metrics_json(m);
 
   // The log is needed for the plot too; without --log it goes to a temporary file.
   std::string log_path = args.get_string("log", "");

@@ -45,6 +45,19 @@ Status PlannerController::reset(const EgoTask& task, std::uint64_t seed) {
     shadow_ = std::make_unique<Planner>(sh);
     if (!shadow_->setup_status()) return shadow_->setup_status();
   }
+  // The scene has no static obstacles of its own: the end of a lane (a
+  // barrier) is given to the planner as a vehicle standing still, which the
+  // predictor keeps standing and the risk cost avoids. Built once here.
+  barrier_tracks_.clear();
+  for (std::size_t b = 0; b < task.barriers.size(); ++b) {
+    const Box& box = task.barriers[b];
+    AgentTrack t;
+    t.id = kBarrierId0 - static_cast<std::int32_t>(b);
+    t.length = box.length;
+    t.width = box.width;
+    t.history.assign(21, AgentPose{box.x, box.y, box.heading, 0.0});
+    barrier_tracks_.push_back(std::move(t));
+  }
   scene_ = Scene{};
   has_ego_ = false;
   scene_.map = task.map;
@@ -64,18 +77,7 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
   has_ego_ = true;
   scene_.agents.clear();
   if (obs.agents != nullptr) scene_.agents = *obs.agents;
-  // The scene has no static obstacles of its own: the end of a lane (a
-  // barrier) is given to the planner as a vehicle standing still, which the
-  // predictor keeps standing and the risk cost avoids.
-  for (std::size_t b = 0; b < task_.barriers.size(); ++b) {
-    const Box& box = task_.barriers[b];
-    AgentTrack t;
-    t.id = kBarrierId0 - static_cast<std::int32_t>(b);
-    t.length = box.length;
-    t.width = box.width;
-    t.history.assign(21, AgentPose{box.x, box.y, box.heading, 0.0});
-    scene_.agents.push_back(std::move(t));
-  }
+  scene_.agents.insert(scene_.agents.end(), barrier_tracks_.begin(), barrier_tracks_.end());
   const Plan& plan = planner_->plan(scene_);
   // A fallback plan is still a safe control (it brakes); only a plan without
   // controls is an error.

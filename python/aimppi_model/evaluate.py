@@ -154,15 +154,19 @@ def passing_index(rel):
 
 
 def yield_probability(model, ep, b, a, geo, assertive, steps, rollouts, top_k, temperature,
-                      seed, vocab, mp):
+                      seed, vocab, mp, out=None):
+    """Passing indices of agent a's rollouts and of the ego plan; `out`, if a
+    dict, receives the plan and the rollout output (for plotting)."""
     c, u, _ = geo
     k = 5 * b
     plan, s_plan = ego_plan(ep, k, 5 * steps, assertive)
     tok, recon, ok = history(ep, b, vocab)
-    out = rollout.rollout(model, mp, recon, tok, ok, steps, rollouts, ego_future=plan[4::5],
-                          top_k=top_k, temperature=temperature, seed=seed)
+    ro = rollout.rollout(model, mp, recon, tok, ok, steps, rollouts, ego_future=plan[4::5],
+                         top_k=top_k, temperature=temperature, seed=seed)
+    if out is not None:
+        out.update(plan=plan, rollout=ro)
     i_ego = passing_index(s_plan - ep["meta"]["route_marks"]["conflict_s"])
-    rel = (out["poses"][:, a, :, :2] - c) @ u                       # [R, 5*steps]
+    rel = (ro["poses"][:, a, :, :2] - c) @ u                        # [R, 5*steps]
     i_agent = np.array([passing_index(r) for r in rel])
     return i_agent, i_ego, len(s_plan)
 

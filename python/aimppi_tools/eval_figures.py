@@ -169,14 +169,11 @@ def probing_predictions(eval_dir, records, scenario, run, model_path, out, rollo
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=100)
     c, u, lane = geo
     for ax, assertive in zip(axes, (True, False)):
+        got = {}
         i_agent, i_ego, n = evaluate.yield_probability(
-            model, ep, b, a, geo, assertive, evaluate.FUT, rollouts, 8, 1.0, 7, vocab, mp)
+            model, ep, b, a, geo, assertive, evaluate.FUT, rollouts, 8, 1.0, 7, vocab, mp, got)
         p_yield = float(np.mean(evaluate.yields(i_agent, i_ego, n)))
-        plan, _ = evaluate.ego_plan(ep, 5 * b, 5 * evaluate.FUT, assertive)
-        tok, recon, ok = evaluate.history(ep, b, vocab)
-        from aimppi_model import rollout
-        ro = rollout.rollout(model, mp, recon, tok, ok, evaluate.FUT, rollouts,
-                             ego_future=plan[4::5], top_k=8, temperature=1.0, seed=7)
+        plan, ro = got["plan"], got["rollout"]
         for pts, _ in ep["lanes"]:
             ax.plot(pts[:, 0], pts[:, 1], color="#bbbbbb", lw=0.8, ls="--")
         for g in range(rollouts):

@@ -52,27 +52,45 @@ Mixture random_mixture(TestRng& rng, int hyps, float spread) {
   return m;
 }
 
+// n random ego poses (rear axle within +-spread m, any heading), misaligned.
+struct EgoPoses {
+  Buffer<float> x, y, c, s;
+  EgoPoses(TestRng& rng, int n, float spread) : x(n, 1), y(n, 2), c(n, 3), s(n, 0) {
+    for (int i = 0; i < n; ++i) {
+      const float th = rng.uniform(-3.1f, 3.1f);
+      x[i] = rng.uniform(-spread, spread);
+      y[i] = rng.uniform(-spread, spread);
+      c[i] = std::cos(th);
+      s[i] = std::sin(th);
+    }
+  }
+};
+
+// g with the disk table of its own b at `per_sigma` entries per sigma.
+RiskGeometry with_table(RiskGeometry g, int per_sigma, std::vector<float>* table) {
+  const float b = (g.ego_radius + g.agent_radius) / g.sigma;
+  table->assign(disk_table_size(b, per_sigma), 0.0f);
+  build_disk_table(b, per_sigma, table->data(), static_cast<int>(table->size()));
+  g.table = table->data();
+  g.table_size = static_cast<int>(table->size());
+  g.table_inv_step = static_cast<float>(per_sigma);
+  return g;
+}
+
 TEST(Risk, VariantsMatchScalar) {
   for (int n : testing::kSizes) {
     TestRng rng(77 + n);
     const RiskGeometry g = car_geometry(0.6f);
-    Buffer<float> ex(n, 1), ey(n, 2), ec(n, 3), es(n, 0);
-    for (int i = 0; i < n; ++i) {
-      const float th = rng.uniform(-3.1f, 3.1f);
-      ex[i] = rng.uniform(-8.0f, 8.0f);
-      ey[i] = rng.uniform(-8.0f, 8.0f);
-      ec[i] = std::cos(th);
-      es[i] = std::sin(th);
-    }
+    EgoPoses e(rng, n, 8.0f);
+    const float *ex = e.x.data(), *ey = e.y.data(), *ec = e.c.data(), *es = e.s.data();
     const Mixture m = random_mixture(rng, 16, 10.0f);
     Buffer<float> p_ref(n), s_ref(n, 0, 0.8f);
-    scalar_kernels().mixture_risk(g, ex.data(), ey.data(), ec.data(), es.data(), n, m.x.data(),
-                                  m.y.data(), m.c.data(), m.s.data(), m.w.data(), 16, p_ref.data(),
-                                  s_ref.data());
+    scalar_kernels().mixture_risk(g, ex, ey, ec, es, n, m.x.data(), m.y.data(), m.c.data(),
+                                  m.s.data(), m.w.data(), 16, p_ref.data(), s_ref.data());
     for (const KernelTable* k : testing::simd_variants()) {
       Buffer<float> p(n, 1), surv(n, 2, 0.8f);
-      k->mixture_risk(g, ex.data(), ey.data(), ec.data(), es.data(), n, m.x.data(), m.y.data(),
-                      m.c.data(), m.s.data(), m.w.data(), 16, p.data(), surv.data());
+      k->mixture_risk(g, ex, ey, ec, es, n, m.x.data(), m.y.data(), m.c.data(), m.s.data(),
+                      m.w.data(), 16, p.data(), surv.data());
       EXPECT_TRUE(p.guard_intact() && surv.guard_intact()) << k->isa << " n = " << n;
       for (int i = 0; i < n; ++i) {
         // Disk probabilities agree to 1e-6 each; weights sum to one.
@@ -88,13 +106,11 @@ TEST(Risk, VariantsMatchScalar) {
 // with the table against the exact scalar risk on random scenes.
 TEST(Risk, TableMatchesTheExactIntegral) {
   for (float b : {0.5f, 2.0f, 4.2f, 9.0f}) {
-    const int per_sigma = 512;
-    std::vector<float> table(disk_table_size(b, per_sigma));
-    build_disk_table(b, per_sigma, table.data(), static_cast<int>(table.size()));
-    RiskGeometry g;
-    g.table = table.data();
-    g.table_size = static_cast<int>(table.size());
-    g.table_inv_step = static_cast<float>(per_sigma);
+    RiskGeometry unit;  // sigma 1, radii summing to b
+    unit.sigma = 1.0f;
+    unit.ego_radius = unit.agent_radius = 0.5f * b;
+    std::vector<float> table;
+    const RiskGeometry g = with_table(unit, 512, &table);
     double worst = 0.0;
     for (int i = 0; i <= 200000; ++i) {
       const double a = (b + 8.0) * i / 200000.0;
@@ -109,32 +125,20 @@ TEST(Risk, TableMatchesTheExactIntegral) {
 
 TEST(Risk, TabulatedVariantsMatchTheExactRisk) {
   const RiskGeometry exact = car_geometry(0.6f);
-  const float b = (exact.ego_radius + exact.agent_radius) / exact.sigma;
-  std::vector<float> table(disk_table_size(b, 512));
-  build_disk_table(b, 512, table.data(), static_cast<int>(table.size()));
-  RiskGeometry g = exact;
-  g.table = table.data();
-  g.table_size = static_cast<int>(table.size());
-  g.table_inv_step = 512.0f;
+  std::vector<float> table;
+  const RiskGeometry g = with_table(exact, 512, &table);
   for (int n : testing::kSizes) {
     TestRng rng(91 + n);
-    Buffer<float> ex(n, 1), ey(n, 2), ec(n, 3), es(n, 0);
-    for (int i = 0; i < n; ++i) {
-      const float th = rng.uniform(-3.1f, 3.1f);
-      ex[i] = rng.uniform(-6.0f, 6.0f);
-      ey[i] = rng.uniform(-6.0f, 6.0f);
-      ec[i] = std::cos(th);
-      es[i] = std::sin(th);
-    }
+    EgoPoses e(rng, n, 6.0f);
+    const float *ex = e.x.data(), *ey = e.y.data(), *ec = e.c.data(), *es = e.s.data();
     const Mixture m = random_mixture(rng, 16, 8.0f);
     Buffer<float> p_ref(n), s_ref(n, 0, 0.8f);
-    scalar_kernels().mixture_risk(exact, ex.data(), ey.data(), ec.data(), es.data(), n, m.x.data(),
-                                  m.y.data(), m.c.data(), m.s.data(), m.w.data(), 16, p_ref.data(),
-                                  s_ref.data());
+    scalar_kernels().mixture_risk(exact, ex, ey, ec, es, n, m.x.data(), m.y.data(), m.c.data(),
+                                  m.s.data(), m.w.data(), 16, p_ref.data(), s_ref.data());
     for (const KernelTable* k : usable_kernels()) {
       Buffer<float> p(n, 1), surv(n, 2, 0.8f);
-      k->mixture_risk(g, ex.data(), ey.data(), ec.data(), es.data(), n, m.x.data(), m.y.data(),
-                      m.c.data(), m.s.data(), m.w.data(), 16, p.data(), surv.data());
+      k->mixture_risk(g, ex, ey, ec, es, n, m.x.data(), m.y.data(), m.c.data(), m.s.data(),
+                      m.w.data(), 16, p.data(), surv.data());
       EXPECT_TRUE(p.guard_intact() && surv.guard_intact()) << k->isa << " n = " << n;
       for (int i = 0; i < n; ++i) {
         // Table error < 3e-7 per component plus float rounding (weights sum to 1).

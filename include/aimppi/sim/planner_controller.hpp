@@ -19,6 +19,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "aimppi/options.hpp"
 #include "aimppi/planner.hpp"
@@ -51,6 +52,7 @@ class PlannerController final : public EgoController {
   std::unique_ptr<Planner> shadow_;
   EgoTask task_;
   Scene scene_;
+  std::vector<AgentTrack> barrier_tracks_;  // the task's barriers as standing vehicles
   bool has_ego_ = false;
 };
 
