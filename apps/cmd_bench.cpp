@@ -53,9 +53,11 @@ usage: aimppi bench [options]
   --model FILE      predictor weights (default: the shipped model)
   --risk-exact      disk probability by quadrature per mixture component
                     instead of the table built at setup (docs/planner.md)
-  --bf16            the predictor's products with bf16 operands and float32
-                    sums (prediction.precision = bf16) where the CPU has
-                    AVX512_BF16; float32 without it ("bf16_active": false)
+  --fp32            the predictor's products in float32 (prediction.precision
+                    = float32); the default is bf16 operands with float32
+                    sums where the CPU has AVX512_BF16 (float32 without it,
+                    "bf16_active": false)
+  --bf16            the default precision, said explicitly
   --json            one JSON object: median_ms, p99_ms, stage_median_ms,
                     predictor_flops, gemm_gflops_per_s_one_core, agents,
                     clusters, rollouts, chosen_tracking_median,
@@ -110,7 +112,7 @@ int bench(const Args& args) {
   }
   args.reject_unknown({"workload", "samples", "steps", "threads", "cycles", "json", "warmup",
                        "model", "method", "clusters", "rollouts", "agents", "risk-exact", "bf16",
-                       "help"});
+                       "fp32", "help"});
   const std::string name = args.get_string("workload", "tracking");
   Workload w;
   if (!make_workload(name, args.get_string("model", default_model_path()), &w)) {
@@ -123,7 +125,9 @@ int bench(const Args& args) {
   }
   const bool interaction = name != "tracking";
   if (args.flag("risk-exact")) opt.risk.tabulated = false;  // the quadrature per component
+  if (args.flag("bf16") && args.flag("fp32")) throw UsageError{"--bf16 and --fp32: choose one"};
   if (args.flag("bf16")) opt.prediction.precision = Precision::kBf16;
+  if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
   const bool bf16_active = opt.prediction.precision == Precision::kBf16 && interaction &&
                            opt.method != Method::kTrackingOnly &&
                            engine::find_bf16_linear() != nullptr;

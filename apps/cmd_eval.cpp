@@ -50,7 +50,7 @@ and writes per-scenario tables in the paper's format (docs/evaluation.md).
   --no-logs          do not keep the episode logs
   --no-shadow        do not run the unconditioned (b1) shadow beside ours
   --samples M --clusters C --rollouts B --model FILE --budget-ms X --risk-exact
-                     planner settings (defaults as `aimppi run`); --threads
+  --fp32             planner settings (defaults as `aimppi run`); --threads
                      sets the planner threads per episode (default 1)
   --json             print summary.json instead of the tables
 )";
@@ -145,15 +145,19 @@ int eval(const Args& args) {
 
   // The tasks, and the settings that make two evaluations the same.
   std::vector<Task> tasks;
-  nlohmann::json settings = {{"runs", runs},
-                             {"base_seed", base_seed},
-                             {"samples", base.mppi.samples},
-                             {"clusters", base.prediction.clusters},
-                             {"rollouts", base.prediction.rollouts},
-                             {"budget_ms", base.budget.cycle_ms},
-                             {"model", fs::path(base.prediction.model_path).filename().string()},
-                             {"shadow", shadow},
-                             {"scenarios", nlohmann::json::object()}};
+  nlohmann::json settings = {
+      {"runs", runs},
+      {"base_seed", base_seed},
+      {"samples", base.mppi.samples},
+      {"clusters", base.prediction.clusters},
+      {"rollouts", base.prediction.rollouts},
+      {"budget_ms", base.budget.cycle_ms},
+      {"risk_tabulated", base.risk.tabulated},
+      {"precision",
+       base.prediction.precision == Precision::kBf16 ? "bf16 where available" : "float32"},
+      {"model", fs::path(base.prediction.model_path).filename().string()},
+      {"shadow", shadow},
+      {"scenarios", nlohmann::json::object()}};
   for (const auto& name : scenarios) {
     const auto kind = sim::parse_scenario_kind(name);
     if (!kind) throw UsageError{"--scenarios: '" + name + "' is not a simulator scenario"};

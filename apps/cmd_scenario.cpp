@@ -55,6 +55,8 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
   --samples M --clusters C --rollouts B --threads T --budget-ms X
                     planner sizes (defaults 1024, 8, 16, all cores, no budget)
   --risk-exact      disk probability by quadrature per component, not the table
+  --fp32            float32 predictor products (default: bf16 operands where
+                    the CPU has AVX512_BF16)
   --json            one JSON object on standard output
 )";
 

@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
   }
   try {
     const Args args = Args::parse(
-        argc, argv, 2, {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact", "bf16"});
+        argc, argv, 2,
+        {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact", "bf16", "fp32"});
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");
       return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);

@@ -8,8 +8,9 @@ namespace aimppi::cli {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
-  static const std::vector<std::string> names = {"method",   "model",   "samples",   "clusters",
-                                                 "rollouts", "threads", "budget-ms", "risk-exact"};
+  static const std::vector<std::string> names = {"method",    "model",      "samples",
+                                                 "clusters",  "rollouts",   "threads",
+                                                 "budget-ms", "risk-exact", "fp32"};
   return names;
 }
 
@@ -41,6 +42,8 @@ PlannerOptions planner_options(const Args& args, const std::string& default_meth
   opt.budget.cycle_ms = args.get_double("budget-ms", 0.0, 0.0, 10000.0);
   // The 20-node quadrature per mixture component instead of the table.
   if (args.flag("risk-exact")) opt.risk.tabulated = false;
+  // float32 predictor products even where bf16 ones would run.
+  if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
   return opt;
 }
 

@@ -161,7 +161,10 @@ Status Predictor::init(const Model& model, std::string_view isa, bool bf16) {
   }
   // bf16 copies of the products' weights (inputs of 16 or more; the 3- and
   // 4-feature input layers stay float32: negligible work, raw features).
-  bf_ = bf16 ? find_bf16_linear() : nullptr;
+  // Only beside the AVX-512 dense kernels (the instructions extend AVX-512):
+  // with the baseline or AVX2 kernels chosen, or without AVX512_BF16, the
+  // products stay float32.
+  bf_ = bf16 && std::string_view(k_->isa) == "avx512" ? find_bf16_linear() : nullptr;
   ffn1_bf_.assign(a.layers, Packed{});
   ffn2_bf_.assign(a.layers, Packed{});
   motion2_bf_.clear();

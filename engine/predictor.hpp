@@ -88,8 +88,9 @@ class Predictor {
  public:
   // Packs the weights for the dense kernels; isa "" picks the best variant.
   // bf16: the products of the network whose input is at least 16 wide run
-  // with bf16 operands (Bf16LinearKernel) when this CPU has AVX512_BF16;
-  // without it (or with bf16 false) everything stays float32, no error.
+  // with bf16 operands (Bf16LinearKernel) when this CPU has AVX512_BF16 and
+  // the dense kernels are the AVX-512 ones; otherwise (or with bf16 false)
+  // everything stays float32, no error.
   Status init(const Model& model, std::string_view isa, bool bf16 = false);
 
   const ModelArch& arch() const { return model_->arch(); }

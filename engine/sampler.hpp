@@ -60,7 +60,7 @@ struct SamplerOptions {
   EgoMode ego = EgoMode::kForced;
   int workers = 2;             // workspaces = groups computed at once, in [1, 64]
   std::string isa;             // dense kernels: "" best, "baseline", "avx2", "avx512"
-  bool bf16 = false;           // bf16 products where the CPU has AVX512_BF16 (Predictor::init)
+  bool bf16 = false;           // bf16 products with the avx512 kernels on AVX512_BF16 CPUs
   bool record_logits = false;  // keep every step's logits in the output (tests)
 
   Status validate() const;

@@ -85,10 +85,16 @@ bool parse_method(std::string_view name, Method* out);
 
 // The predictor and the nested sampling.
 // Arithmetic of the predictor's dense products (docs/performance.md).
+// kBf16 is the default: on a CPU with AVX512_BF16 it makes the cycle about
+// 20 % faster, and its effect on the predictor (largest logit change 1.3e-2
+// of the row's scale against the PyTorch fixtures; greedy tokens unchanged)
+// is far below the sampling noise the planner averages over. Plans are
+// bit-identical whatever the thread count either way, but not between a
+// CPU with the instructions and one without.
 enum class Precision : std::uint8_t {
-  kFloat32 = 0,  // float32 throughout (default)
+  kFloat32 = 0,  // float32 throughout
   kBf16,         // bf16 operands, float32 sums, where the CPU has AVX512_BF16
-                 // (chosen at setup; float32 without it, no error)
+                 // (chosen at setup; float32 without it, no error) (default)
 };
 
 struct PredictionOptions {
@@ -102,7 +108,7 @@ struct PredictionOptions {
   int top_k = 8;               // top-K sampling (0 = whole vocabulary), 0..4096
   double temperature = 1.0;    // sampling temperature, (0, 100]
   int kmeans_iterations = 4;   // Lloyd iterations after the seeded k-means++ start, 0..100
-  Precision precision = Precision::kFloat32;  // of the predictor's products (see Precision)
+  Precision precision = Precision::kBf16;  // of the predictor's products (see Precision)
   Status validate() const;
 };
 

@@ -2,7 +2,7 @@
 
     /usr/bin/python3 -m aimppi_reference.bench [--workloads W-ref,W-large] [--threads 2]
         [--reps 3] [--cycles 10] [--warmup 3] [--exe build/release/apps/aimppi]
-        [--quality-exe PATH] [--json]
+        [--quality-exe PATH] [--cpp-args=--fp32] [--torch-bf16] [--json]
 
 (run from python/, or with PYTHONPATH=python). For each workload and
 repetition it runs, alternately, `aimppi bench --workload W --cycles N
@@ -22,6 +22,11 @@ The C++ side's chosen-plan costs and largest cluster share are the fields
 repetitions). `--quality-exe PATH` (a program taking `aimppi bench`'s
 arguments and printing those fields) is only consulted for an older
 `aimppi bench` that lacks them.
+
+The C++ side runs with its default precision (bf16 products where the CPU has
+AVX512_BF16) unless `--cpp-args=--fp32`; the PyTorch side in float32 unless
+`--torch-bf16` (the whole cycle under torch.autocast("cpu", bfloat16), what a
+PyTorch user would try for bf16).
 
 The PyTorch process runs with the environment python/aimppi_model/fastenv.py
 sets up (glibc malloc thresholds, OpenBLAS for libblas) and without
@@ -75,14 +80,19 @@ def run_cpp(exe, workload, cycles, warmup, threads, model, extra=()):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def run_torch(model, workload, cycles, warmup):
+def run_torch(model, workload, cycles, warmup, bf16=False):
+    import contextlib
+    import torch
     from . import cycle, scene as sc
     overrides, scene = sc.make_workload(workload)
     planner = cycle.ReferencePlanner(cycle.options_for(overrides), model=model)
     times, stages, tracking, risk, share = [], [], [], [], []
     for c in range(warmup + cycles):
+        ctx = (torch.autocast("cpu", dtype=torch.bfloat16) if bf16
+               else contextlib.nullcontext())
         t0 = time.perf_counter()
-        plan = planner.plan(scene)
+        with ctx:
+            plan = planner.plan(scene)
         dt = 1e3 * (time.perf_counter() - t0)
         if c >= warmup:
             times.append(dt)
@@ -119,8 +129,9 @@ def main(argv=None):
                     help="only for an aimppi bench whose JSON lacks the chosen-plan fields")
     ap.add_argument("--model", default=os.path.join(root, "models", "garpm.safetensors"))
     ap.add_argument("--cpp-args", default="",
-                    help="extra arguments of aimppi bench, e.g. '--bf16' (the PyTorch side "
-                         "stays float32)")
+                    help="extra arguments of aimppi bench, e.g. '--fp32'")
+    ap.add_argument("--torch-bf16", action="store_true",
+                    help="run the PyTorch cycle under torch.autocast('cpu', bfloat16)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
 
@@ -129,6 +140,7 @@ def main(argv=None):
     torch.set_num_threads(a.threads)
     model = cycle.load_model(a.model)
     result = {"threads": a.threads, "reps": a.reps, "cycles": a.cycles, "warmup": a.warmup,
+              "cpp_args": a.cpp_args, "torch_bf16": a.torch_bf16,
               "torch": torch.__version__, "torch_threads": torch.get_num_threads(),
               "loadavg_start": list(os.getloadavg()), "workloads": {}}
     for w in a.workloads.split(","):
@@ -140,7 +152,7 @@ def main(argv=None):
                     cpp.append(run_cpp(a.exe, w, a.cycles, a.warmup, a.threads, a.model,
                                        a.cpp_args.split()))
                 else:
-                    ref.append(run_torch(model, w, a.cycles, a.warmup))
+                    ref.append(run_torch(model, w, a.cycles, a.warmup, a.torch_bf16))
                 if not a.json:
                     last = cpp[-1] if side == "cpp" else ref[-1]
                     print("  %-7s rep %d %-5s median %.1f ms" % (w, r, side, last["median_ms"]),
@@ -171,6 +183,8 @@ def main(argv=None):
             "torch_stage_median_ms": {k: _median([c["stage_median_ms"][k] for c in ref])
                                       for k in ref[0]["stage_median_ms"]},
             "cpp_kernel_isa": cpp[-1].get("kernel_isa"),
+            "cpp_precision": cpp[-1].get("precision"),
+            "cpp_bf16_active": cpp[-1].get("bf16_active"),
             "quality": {
                 "torch_chosen_tracking_median": _median(tr),
                 "torch_chosen_risk_median": _median(rk),
@@ -198,14 +212,18 @@ def main(argv=None):
     if a.json:
         print(json.dumps(result))
         return 0
-    print("threads %d, %d reps x %d cycles (+%d warm-up), load average %s -> %s"
-          % (a.threads, a.reps, a.cycles, a.warmup,
+    print("threads %d, %d reps x %d cycles (+%d warm-up), C++ args '%s', PyTorch %s, "
+          "load average %s -> %s"
+          % (a.threads, a.reps, a.cycles, a.warmup, a.cpp_args,
+             "bf16 autocast" if a.torch_bf16 else "float32",
              " ".join("%.2f" % x for x in result["loadavg_start"]),
              " ".join("%.2f" % x for x in result["loadavg_end"])))
     for w, r in result["workloads"].items():
         q = r["quality"]
-        print("%-8s C++ %.1f ms   PyTorch %.1f ms   ratio %.1f x" %
-              (w, r["cpp_median_ms"], r["torch_median_ms"], r["ratio_torch_over_cpp"]))
+        print("%-8s C++ %.1f ms (%s)   PyTorch %.1f ms   ratio %.1f x" %
+              (w, r["cpp_median_ms"],
+               "bf16 products" if r["cpp_bf16_active"] else "float32",
+               r["torch_median_ms"], r["ratio_torch_over_cpp"]))
         print("         stages C++   %s" % {k: round(v, 1) for k, v in
                                            (r["cpp_stage_median_ms"] or {}).items()})
         print("         stages torch %s" % {k: round(v, 1) for k, v in

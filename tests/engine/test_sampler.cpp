@@ -262,6 +262,52 @@ TEST(Sampler, IsaVariantsAgree) {
   }
 }
 
+// bf16 requested where it cannot run (any dense kernels but the AVX-512
+// ones, which is also what a CPU without AVX512_BF16 gets): the sampler says
+// so and its output is bit-identical to the float32 one. With the AVX-512
+// kernels on a CPU that has the instructions, bf16 is in use and the logits
+// move by bf16 rounding only.
+TEST(Sampler, Bf16FallsBackToFloat32) {
+  Fixture f(test::small_arch());
+  SamplerOptions o = small_options();
+  o.greedy = true;
+  const test::TestScene sc =
+      test::make_scene(f.vocab, 5, o.history_steps, o.future_steps, o.groups, 15);
+  const std::size_t count = static_cast<std::size_t>(o.groups) * o.future_steps * o.rollouts *
+                            sc.agents * f.model.arch().vocab;
+  auto logits_of = [&](const char* isa, bool bf16, bool expect_bf16) {
+    SamplerOptions so = o;
+    so.isa = isa;
+    so.bf16 = bf16;
+    Sampler s(f.model, so);
+    EXPECT_TRUE(s.setup_status().is_ok()) << isa;
+    EXPECT_EQ(s.bf16(), expect_bf16) << isa;
+    EXPECT_TRUE(s.prepare(sc.input(2)).is_ok());
+    EXPECT_TRUE(s.run_serial().is_ok());
+    return std::vector<float>(s.output().logits, s.output().logits + count);
+  };
+  int checked = 0;
+  for (const DenseKernels* k : usable_dense_kernels()) {
+    const bool has_bf16 = std::string_view(k->isa) == "avx512" && find_bf16_linear() != nullptr;
+    const std::vector<float> f32 = logits_of(k->isa, false, false);
+    const std::vector<float> req = logits_of(k->isa, true, has_bf16);
+    ASSERT_EQ(f32.size(), req.size());
+    if (!has_bf16) {
+      EXPECT_EQ(std::memcmp(f32.data(), req.data(), sizeof(float) * f32.size()), 0) << k->isa;
+      ++checked;
+    } else {
+      double worst = 0.0;
+      for (std::size_t i = 0; i < f32.size(); ++i) {
+        worst =
+            std::max(worst, double(std::abs(req[i] - f32[i])) / std::max(1.0f, std::abs(f32[i])));
+      }
+      EXPECT_GT(worst, 0.0) << "bf16 in use but the logits did not move";
+      EXPECT_LT(worst, 5e-2);
+    }
+  }
+  EXPECT_GE(checked, 1) << "the baseline kernels are always usable";
+}
+
 // The draws follow the contract documented in sampler.hpp.
 TEST(Sampler, DrawsFollowThePhiloxContract) {
   Fixture f(test::small_arch());
