@@ -60,6 +60,7 @@ usage: aimppi bench [options]
   --bf16            the default precision, said explicitly
   --json            one JSON object: median_ms, p99_ms, stage_median_ms,
                     predictor_flops, gemm_gflops_per_s_one_core, agents,
+                    floor_ms, median_over_floor (and the bf16 ones),
                     clusters, rollouts, chosen_tracking_median,
                     chosen_risk_median, largest_cluster_share_median, ...
 
@@ -76,8 +77,9 @@ double quantile(std::vector<double> v, double q) {
 // Single-thread float matrix-product rate (GFLOP/s) of the engine's dense
 // kernels (Eigen, dispatched to the CPU's widest instruction set) at the
 // predictor's batched shape: rows = 128 rollouts x 9 agents, 64 -> 256
-// (the stacked query/key/value/gate projection). Best of 5.
-double gemm_gflops(const char** isa) {
+// (the stacked query/key/value/gate projection). Best of 5. bf16: the same
+// product through the bf16 kernel (0 when the CPU has none).
+double gemm_gflops(const char** isa, bool bf16 = false) {
   const engine::DenseKernels& k = engine::best_dense_kernels();
   *isa = k.isa;
   const int n = 1152, in = 64, out = 256;
@@ -87,13 +89,28 @@ double gemm_gflops(const char** isa) {
     x[i] = static_cast<float>((i * 7919) % 200) * 0.01f - 1.0f;
   for (std::size_t i = 0; i < w.size(); ++i)
     w[i] = static_cast<float>((i * 104729) % 200) * 0.01f - 1.0f;
+  // The bf16 kernel on the same shape, with the weights packed once as the
+  // predictor does.
+  const engine::Bf16LinearKernel* bk = bf16 ? engine::find_bf16_linear() : nullptr;
+  if (bf16 && bk == nullptr) return 0.0;
+  std::vector<std::uint16_t> wp;
+  if (bk != nullptr) {
+    wp.assign(engine::bf16_packed_elements(out, in), 0);
+    engine::pack_bf16_weights(w.data(), out, in, wp.data());
+    *isa = bk->isa;
+  }
   double best = 0.0;
   for (int rep = 0; rep < 5; ++rep) {
     const int iters = 50;
     const auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < iters; ++i) {
-      k.linear(x.data(), in, n, in, w.data(), nullptr, out, y.data(), out,
-               engine::LinearMode::kSet);
+      if (bk != nullptr) {
+        bk->linear(x.data(), in, n, in, wp.data(), nullptr, out, y.data(), out,
+                   engine::LinearMode::kSet);
+      } else {
+        k.linear(x.data(), in, n, in, w.data(), nullptr, out, y.data(), out,
+                 engine::LinearMode::kSet);
+      }
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     best = std::max(best, 2.0 * n * in * out * iters / s / 1e9);
@@ -204,6 +221,8 @@ int bench(const Args& args) {
   }
   const char* gemm_isa = "";
   const double gemm = opt.method == Method::kTrackingOnly ? 0.0 : gemm_gflops(&gemm_isa);
+  const char* gemm_bf16_isa = "";
+  const double gemm_bf16 = bf16_active ? gemm_gflops(&gemm_bf16_isa, true) : 0.0;
   const double median = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
   const double steps = static_cast<double>(opt.mppi.samples) * opt.mppi.steps;
   const double rate = steps / (median * 1e-3);
@@ -255,13 +274,32 @@ int bench(const Args& args) {
     j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
     j["gemm_gflops_per_s_one_core"] = gemm;
     j["gemm_isa"] = gemm_isa;
+    // The counted-FLOP floor: the cycle's FLOPs at the one-core float32
+    // product rate on every thread; with bf16 products also at the bf16
+    // rate (a lower floor than the cycle can reach: only the dense products
+    // run bf16).
+    const double floor_ms = gemm > 0 ? (flop + rflop) / (gemm * 1e9 * threads) * 1e3 : 0.0;
+    j["floor_ms"] = floor_ms;
+    j["median_over_floor"] = floor_ms > 0 ? median / floor_ms : 0.0;
+    if (bf16_active) {
+      j["gemm_bf16_gflops_per_s_one_core"] = gemm_bf16;
+      const double fb = gemm_bf16 > 0 ? (flop + rflop) / (gemm_bf16 * 1e9 * threads) * 1e3 : 0.0;
+      j["floor_bf16_ms"] = fb;
+      j["median_over_floor_bf16"] = fb > 0 ? median / fb : 0.0;
+    }
     t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
       << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
       << threads << " thread(s); matrix product on one core (" << gemm_isa << "): " << gemm
-      << " GFLOP/s\n"
+      << " GFLOP/s" << (bf16_active ? ", bf16 " + std::to_string(gemm_bf16) + " GFLOP/s" : "")
+      << "\n"
       << "  risk: " << rflop / 1e9 << " GFLOP counted ("
-      << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0)
-      << " GFLOP/s over the stage's span)\n";
+      << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s over the stage's span)\n"
+      << "  floor (cycle FLOPs at the float32 product rate x threads): " << floor_ms
+      << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n";
+    if (bf16_active) {
+      t << "  floor at the bf16 product rate: " << j["floor_bf16_ms"].get<double>()
+        << " ms, median / floor " << j["median_over_floor_bf16"].get<double>() << "\n";
+    }
   }
   emit(args, j, t.str());
   return 0;

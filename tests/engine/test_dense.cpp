@@ -155,74 +155,83 @@ TEST_P(Dense, AttentionMatchesDirectFormula) {
 TEST_P(Dense, SelectTopKGreedyForced) {
   const DenseKernels& k = *GetParam();
   std::mt19937 g(4);
-  for (int V : {1, 5, 16, 33, 512}) {
-    for (int top : {0, 1, 3, 8}) {
-      const int n = 9;
-      auto l = rnd(n * V, g, 4.0f);
-      l[3 * V + V / 2] = l[3 * V];  // a tie
-      const auto u = rnd(n, g, 0.5f);
-      std::vector<float> uni(n);
-      for (int i = 0; i < n; ++i) uni[i] = u[i] + 0.5f;
-      for (bool greedy : {false, true}) {
-        std::vector<std::int32_t> tok(n, -7), idx(select_scratch_ints(top)), forced(n, -1);
-        std::vector<float> ll(n), scratch(select_scratch_floats(V, top));
-        std::vector<std::uint8_t> active(n, 1);
-        active[2] = 0;
-        forced[4] = V - 1;
-        SelectArgs a;
-        a.n = n;
-        a.vocab = V;
-        a.top_k = top;
-        a.inv_temperature = 1.0f / 0.7f;
-        a.greedy = greedy;
-        a.logits = l.data();
-        a.ld = V;
-        a.uniforms = uni.data();
-        a.active = active.data();
-        a.forced = forced.data();
-        a.tokens = tok.data();
-        a.log_lik = ll.data();
-        a.scratch = scratch.data();
-        a.index_scratch = idx.data();
-        k.select(a);
-        EXPECT_EQ(tok[2], -7);
-        for (int i = 0; i < n; ++i) {
-          if (i == 2) continue;
-          const float* li = &l[i * V];
-          std::vector<int> order(V);
-          std::iota(order.begin(), order.end(), 0);
-          std::stable_sort(order.begin(), order.end(), [&](int p, int q) { return li[p] > li[q]; });
-          const bool full = greedy || top == 0 || top >= V;
-          const int K = full ? V : top;
-          std::vector<int> cand(order.begin(), order.begin() + K);
-          if (full) std::sort(cand.begin(), cand.end());  // increasing index
-          double z = 0;
-          for (int c : cand) z += std::exp((li[c] - li[order[0]]) / 0.7);
-          int expect = order[0];
-          if (i == 4) {
-            expect = V - 1;
-          } else if (!greedy) {
-            double acc = 0;
-            expect = cand.back();
-            for (int c : cand) {
-              acc += std::exp((li[c] - li[order[0]]) / 0.7);
-              if (uni[i] * z < acc) {
-                expect = c;
-                break;
+  // quant: logits rounded to integers, so that ties cross the top-K
+  // boundary (about 32 logits share the largest value at V = 512), and
+  // row 5 all equal (more candidates than the ranked path takes).
+  for (bool quant : {false, true})
+    for (int V : {1, 5, 16, 33, 512}) {
+      for (int top : {0, 1, 3, 8}) {
+        const int n = 9;
+        auto l = rnd(n * V, g, 4.0f);
+        l[3 * V + V / 2] = l[3 * V];  // a tie
+        if (quant) {
+          for (float& x : l) x = std::round(x);
+          for (int v = 0; v < V; ++v) l[5 * V + v] = 1.5f;
+        }
+        const auto u = rnd(n, g, 0.5f);
+        std::vector<float> uni(n);
+        for (int i = 0; i < n; ++i) uni[i] = u[i] + 0.5f;
+        for (bool greedy : {false, true}) {
+          std::vector<std::int32_t> tok(n, -7), idx(select_scratch_ints(top)), forced(n, -1);
+          std::vector<float> ll(n), scratch(select_scratch_floats(V, top));
+          std::vector<std::uint8_t> active(n, 1);
+          active[2] = 0;
+          forced[4] = V - 1;
+          SelectArgs a;
+          a.n = n;
+          a.vocab = V;
+          a.top_k = top;
+          a.inv_temperature = 1.0f / 0.7f;
+          a.greedy = greedy;
+          a.logits = l.data();
+          a.ld = V;
+          a.uniforms = uni.data();
+          a.active = active.data();
+          a.forced = forced.data();
+          a.tokens = tok.data();
+          a.log_lik = ll.data();
+          a.scratch = scratch.data();
+          a.index_scratch = idx.data();
+          k.select(a);
+          EXPECT_EQ(tok[2], -7);
+          for (int i = 0; i < n; ++i) {
+            if (i == 2) continue;
+            const float* li = &l[i * V];
+            std::vector<int> order(V);
+            std::iota(order.begin(), order.end(), 0);
+            std::stable_sort(order.begin(), order.end(),
+                             [&](int p, int q) { return li[p] > li[q]; });
+            const bool full = greedy || top == 0 || top >= V;
+            const int K = full ? V : top;
+            std::vector<int> cand(order.begin(), order.begin() + K);
+            if (full) std::sort(cand.begin(), cand.end());  // increasing index
+            double z = 0;
+            for (int c : cand) z += std::exp((li[c] - li[order[0]]) / 0.7);
+            int expect = order[0];
+            if (i == 4) {
+              expect = V - 1;
+            } else if (!greedy) {
+              double acc = 0;
+              expect = cand.back();
+              for (int c : cand) {
+                acc += std::exp((li[c] - li[order[0]]) / 0.7);
+                if (uni[i] * z < acc) {
+                  expect = c;
+                  break;
+                }
               }
             }
-          }
-          EXPECT_EQ(tok[i], expect) << "V " << V << " top " << top << " row " << i;
-          const bool inside = std::find(cand.begin(), cand.end(), tok[i]) != cand.end();
-          if (inside) {
-            EXPECT_NEAR(ll[i], (li[tok[i]] - li[order[0]]) / 0.7 - std::log(z), 1e-4);
-          } else {
-            EXPECT_TRUE(std::isinf(ll[i]) && ll[i] < 0);
+            EXPECT_EQ(tok[i], expect) << "V " << V << " top " << top << " row " << i;
+            const bool inside = std::find(cand.begin(), cand.end(), tok[i]) != cand.end();
+            if (inside) {
+              EXPECT_NEAR(ll[i], (li[tok[i]] - li[order[0]]) / 0.7 - std::log(z), 1e-4);
+            } else {
+              EXPECT_TRUE(std::isinf(ll[i]) && ll[i] < 0);
+            }
           }
         }
       }
     }
-  }
 }
 
 TEST_P(Dense, EdgeEncodeAndDistance) {
