@@ -2,6 +2,7 @@
 
     /usr/bin/python3 -m aimppi_tools.plot_scaling [--exe build/release/apps/aimppi]
         [--out-dir docs/figures/scaling] [--cycles 20] [--warmup 3] [--quick]
+        [--bench-args=--fp32]
 
 (run from python/, or with PYTHONPATH=python). Around the W-ref workload
 (M = 1024 samples, C = 8 clusters, B = 16 rollouts, 8 agents, 2 threads) it
@@ -70,11 +71,11 @@ def x_of(sweep, p):
     return p[sweep]
 
 
-def run_point(exe, p, cycles, warmup):
+def run_point(exe, p, cycles, warmup, extra=()):
     cmd = [exe, "bench", "--workload", "W-ref", "--json", "--cycles", str(cycles),
            "--warmup", str(warmup), "--samples", str(p["samples"]),
            "--clusters", str(p["clusters"]), "--rollouts", str(p["rollouts"]),
-           "--agents", str(p["agents"]), "--threads", str(p["threads"])]
+           "--agents", str(p["agents"]), "--threads", str(p["threads"]), *extra]
     t0 = time.time()
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
@@ -84,7 +85,15 @@ def run_point(exe, p, cycles, warmup):
     gemm = float(j["gemm_gflops_per_s_one_core"])
     flops = float(j["predictor_flops"])
     floor = 1e3 * flops / (gemm * 1e9 * p["threads"]) if gemm > 0 else float("nan")
+    # With bf16 products the same FLOPs at the bf16 kernel's rate: a floor the
+    # cycle cannot reach (only the dense products run bf16).
+    gemm_bf = float(j.get("gemm_bf16_gflops_per_s_one_core", 0.0)) if j.get("bf16_active") else 0.0
+    floor_bf = 1e3 * flops / (gemm_bf * 1e9 * p["threads"]) if gemm_bf > 0 else None
     return {
+        "bf16_active": bool(j.get("bf16_active")),
+        "gemm_bf16_gflops_per_s_one_core": gemm_bf or None,
+        "floor_bf16_ms": floor_bf,
+        "median_over_floor_bf16": j["median_ms"] / floor_bf if floor_bf else None,
         "samples": j["samples"], "clusters": j["clusters"], "rollouts": j["rollouts"],
         "agents": j["agents"], "threads": j["threads"], "cycles": j["cycles"],
         "median_ms": j["median_ms"], "p99_ms": j["p99_ms"],
@@ -133,7 +142,10 @@ def plot(result, path):
                 label="measured p99")
         ax.plot(xs, [q["floor_ms"] for q in pts], "s--", color="C3",
                 label="FLOP floor (predictor FLOPs only)\n"
-                      "= predictor_flops / (gemm rate x threads)")
+                      "= predictor_flops / (float32 gemm rate x threads)")
+        if all(q.get("floor_bf16_ms") for q in pts):
+            ax.plot(xs, [q["floor_bf16_ms"] for q in pts], "d:", color="C1",
+                    label="the same at the bf16 product rate")
         fit = result["sweeps"][s].get("fit")
         title = "%s (others: %s)" % (SWEEPS[s]["label"], ", ".join(
             "%s %s" % (k, v) for k, v in result["base"].items() if k not in pts[0]["varied"]))
@@ -175,6 +187,8 @@ def main(argv=None):
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="a few cheap points (smoke test)")
     ap.add_argument("--replot", metavar="JSON", help="only redraw scaling.png from a scaling.json")
+    ap.add_argument("--bench-args", default="",
+                    help="extra arguments of every aimppi bench run, e.g. '--fp32'")
     a = ap.parse_args(argv)
     if a.replot:
         with open(a.replot) as f:
@@ -191,7 +205,8 @@ def main(argv=None):
         return 2
     base = dict(QUICK_BASE if a.quick else BASE)
     result = {"exe": a.exe, "workload": "W-ref", "cycles": a.cycles, "warmup": a.warmup,
-              "quick": a.quick, "base": base, "loadavg_start": list(os.getloadavg()),
+              "quick": a.quick, "bench_args": a.bench_args, "base": base,
+              "loadavg_start": list(os.getloadavg()),
               "started": time.strftime("%Y-%m-%d %H:%M:%S"), "sweeps": {}}
     cache = {}
     for s, spec in SWEEPS.items():
@@ -200,7 +215,7 @@ def main(argv=None):
             p = dict(base, **over)
             key = tuple(sorted(p.items()))
             if key not in cache:
-                cache[key] = run_point(a.exe, p, a.cycles, a.warmup)
+                cache[key] = run_point(a.exe, p, a.cycles, a.warmup, a.bench_args.split())
                 print("  %-8s %-55s median %8.1f ms  p99 %8.1f ms  floor %7.1f ms"
                       % (s, cache[key]["command"].split("--samples")[1], cache[key]["median_ms"],
                          cache[key]["p99_ms"], cache[key]["floor_ms"]), file=sys.stderr)

@@ -40,6 +40,12 @@ class PlotScalingQuick(unittest.TestCase):
                     self.assertGreater(p["gemm_gflops_per_s_one_core"], 0.0)
                     self.assertAlmostEqual(p["floor_ms"], 1e3 * p["predictor_flops"] / (
                         p["gemm_gflops_per_s_one_core"] * 1e9 * p["threads"]), places=6)
+                    if p["bf16_active"]:
+                        self.assertAlmostEqual(p["floor_bf16_ms"], 1e3 * p["predictor_flops"] / (
+                            p["gemm_bf16_gflops_per_s_one_core"] * 1e9 * p["threads"]), places=6)
+                        self.assertLess(p["floor_bf16_ms"], p["floor_ms"])
+                    else:
+                        self.assertIsNone(p["floor_bf16_ms"])
                     self.assertEqual(set(p["stage_median_ms"]),
                                      {"prepare", "rollout", "cluster", "predict", "risk",
                                       "update"})
