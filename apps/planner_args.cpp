@@ -8,9 +8,9 @@ namespace aimppi::cli {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
-  static const std::vector<std::string> names = {"method",    "model",      "samples",
-                                                 "clusters",  "rollouts",   "threads",
-                                                 "budget-ms", "risk-exact", "fp32"};
+  static const std::vector<std::string> names = {
+      "method",     "model", "samples", "clusters", "rollouts",       "threads", "budget-ms",
+      "risk-exact", "fp32",  "w-soft",  "w-hard",   "risk-threshold", "sigma"};
   return names;
 }
 
@@ -42,6 +42,11 @@ PlannerOptions planner_options(const Args& args, const std::string& default_meth
   opt.budget.cycle_ms = args.get_double("budget-ms", 0.0, 0.0, 10000.0);
   // The 20-node quadrature per mixture component instead of the table.
   if (args.flag("risk-exact")) opt.risk.tabulated = false;
+  // The risk cost (paper eq. 13) and the mixture components' spread.
+  opt.risk.w_soft = args.get_double("w-soft", opt.risk.w_soft, 0.0, 1e9);
+  opt.risk.w_hard = args.get_double("w-hard", opt.risk.w_hard, 0.0, 1e9);
+  opt.risk.threshold = args.get_double("risk-threshold", opt.risk.threshold, 1e-6, 1.0 - 1e-6);
+  opt.risk.sigma = args.get_double("sigma", opt.risk.sigma, 0.011, 20.0);
   // float32 predictor products even where bf16 ones would run.
   if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
   return opt;

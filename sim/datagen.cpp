@@ -139,7 +139,9 @@ Row run_one(const DataGenOptions& o, int index) {
   }
   auto policy = make_policy(spec.policy, spec.policy_options);
   EpisodeLog log;
-  if (Status s = run_episode(sc, *policy, RunOptions(), spec.seed, &log); !s) {
+  RunOptions run;
+  run.post_collision_time = 3.0;  // keep the failed stops (RunOptions)
+  if (Status s = run_episode(sc, *policy, run, spec.seed, &log); !s) {
     row.status = s;
     return row;
   }

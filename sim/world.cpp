@@ -43,6 +43,9 @@ Status RunOptions::validate() const {
   if (!(merge_hold_time >= 0.0 && merge_hold_time <= 5.0))
     return Status::format(StatusCode::kInvalidOption, "run.merge_hold_time = %g: must be in [0, 5]",
                           merge_hold_time);
+  if (!(post_collision_time >= 0.0 && post_collision_time <= 10.0))
+    return Status::format(StatusCode::kInvalidOption,
+                          "run.post_collision_time = %g: must be in [0, 10]", post_collision_time);
   return Status::ok();
 }
 
@@ -122,6 +125,8 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
   const int max_steps = static_cast<int>(std::llround(sc.config.time_limit / kDt));
   const int hold_steps = static_cast<int>(std::llround(options.merge_hold_time / kDt));
   const int post_steps = static_cast<int>(std::llround(options.post_task_time / kDt));
+  const int post_collision_steps =
+      static_cast<int>(std::llround(options.post_collision_time / kDt));
   const int history = static_cast<int>(std::llround(options.history_time / kDt)) + 1;
 
   std::vector<AgentTrack> tracks(n);
@@ -170,13 +175,14 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
         }
       }
     }
-    const bool stop_collision = log.collision_step >= 0;
+    const bool stop_collision =
+        log.collision_step >= 0 && k >= log.collision_step + post_collision_steps;
     const bool stop_done = done_detected >= 0 && k >= done_detected + post_steps;
     const bool stop_time = k >= max_steps;
     if (stop_collision || stop_done || stop_time) {
-      log.termination = stop_collision ? Termination::kCollision
-                        : stop_done    ? Termination::kTaskDone
-                                       : Termination::kTimeLimit;
+      log.termination = log.collision_step >= 0 ? Termination::kCollision
+                        : stop_done             ? Termination::kTaskDone
+                                                : Termination::kTimeLimit;
       log.control.push_back(Control{});
       log.reports.insert(log.reports.end(), channels, nan);
       log.plans.insert(log.plans.end(), plan_points, Point2{nan, nan});

@@ -30,11 +30,12 @@ ScenarioConfig fixed_config(ScenarioKind kind, double coop) {
   return c;
 }
 
-EpisodeLog run(const ScenarioConfig& c, PolicyKind kind, const PolicyOptions& po, Scenario* sc) {
+EpisodeLog run(const ScenarioConfig& c, PolicyKind kind, const PolicyOptions& po, Scenario* sc,
+               const RunOptions& ro = RunOptions()) {
   EXPECT_TRUE(build_scenario(c, sc).is_ok());
   auto policy = make_policy(kind, po);
   EpisodeLog log;
-  const Status s = run_episode(*sc, *policy, RunOptions(), c.seed, &log);
+  const Status s = run_episode(*sc, *policy, ro, c.seed, &log);
   EXPECT_TRUE(s.is_ok()) << s.message();
   return log;
 }
@@ -151,6 +152,39 @@ TEST(Cooperativeness, LeftTurnCooperativeAgentOpensAGap) {
   EXPECT_GT(coop.speed_drop, 1.0);
   EXPECT_LT(std::abs(selfish.speed_drop), 0.1);
   EXPECT_FALSE(coop.collision);
+}
+
+// A non-yielding agent that brakes at most 2 m/s^2 cannot stop for an ego
+// that drives through the turn: the episode ends at the contact, or, with
+// post_collision_time, goes on that long with the vehicles overlapping (the
+// same states up to the contact).
+TEST(Cooperativeness, WeakBrakerCollidesAndTheLogCanGoOn) {
+  ScenarioConfig c = fixed_config(ScenarioKind::kLeftTurn, 0.0);
+  c.traffic.count = 1;
+  c.agents.desired_speed = {8.0, 8.0};
+  c.agents.max_decel = {2.0, 2.0};
+  c.agents.yield_decel = {2.0, 2.0};
+  c.traffic.arrival_offset = {0.3, 0.3};
+  c.ego = {6.0, 6.0};
+  c.time_limit = 30.0;
+  const PolicyOptions po = default_policy_options(PolicyKind::kLaneFollow);
+  Scenario sc;
+  const EpisodeLog cut = run(c, PolicyKind::kLaneFollow, po, &sc);
+  ASSERT_GE(cut.collision_step, 0) << "the weak braker should not stop in time";
+  EXPECT_EQ(cut.termination, Termination::kCollision);
+  EXPECT_EQ(cut.num_steps, cut.collision_step + 1);
+  RunOptions ro;
+  ro.post_collision_time = 1.5;
+  const EpisodeLog longer = run(c, PolicyKind::kLaneFollow, po, &sc, ro);
+  EXPECT_EQ(longer.collision_step, cut.collision_step);
+  EXPECT_EQ(longer.termination, Termination::kCollision);
+  EXPECT_EQ(longer.num_steps, cut.collision_step + 1 + 15);
+  for (int k = 0; k < cut.num_steps; ++k) {
+    EXPECT_EQ(longer.agent(k, 0).x, cut.agent(k, 0).x);
+    EXPECT_EQ(longer.agent(k, 0).y, cut.agent(k, 0).y);
+  }
+  ro.post_collision_time = -1.0;
+  EXPECT_FALSE(ro.validate().is_ok());
 }
 
 TEST(Cooperativeness, IntermediateCooperativenessDependsOnTiming) {

@@ -28,6 +28,11 @@ struct RunOptions {
   double history_time = 2.0;    // s of track history in each Observation, [0, 10]
   double merge_hold_time =
       1.0;  // s the ego must stay in the target lane to count as merged, [0, 5]
+  // s the episode goes on after a collision, [0, 10]; 0 ends it there. The
+  // simulator is kinematic, so the vehicles then overlap: training data keep
+  // what an agent that cannot stop in time does (gen-data uses 3 s) instead of
+  // ending every failed stop at the first contact.
+  double post_collision_time = 0.0;
   Status validate() const;
 };
 
