@@ -50,7 +50,8 @@ and writes per-scenario tables in the paper's format (docs/evaluation.md).
   --no-logs          do not keep the episode logs
   --no-shadow        do not run the unconditioned (b1) shadow beside ours
   --samples M --clusters C --rollouts B --model FILE --budget-ms X --risk-exact
-  --fp32             planner settings (defaults as `aimppi run`); --threads
+  --fp32 --w-soft W --w-hard W --risk-threshold P --sigma S
+                     planner settings (defaults as `aimppi run`); --threads
                      sets the planner threads per episode (default 1)
   --json             print summary.json instead of the tables
 )";
@@ -153,6 +154,11 @@ int eval(const Args& args) {
       {"rollouts", base.prediction.rollouts},
       {"budget_ms", base.budget.cycle_ms},
       {"risk_tabulated", base.risk.tabulated},
+      {"risk",
+       {{"w_soft", base.risk.w_soft},
+        {"w_hard", base.risk.w_hard},
+        {"threshold", base.risk.threshold},
+        {"sigma", base.risk.sigma}}},
       {"precision",
        base.prediction.precision == Precision::kBf16 ? "bf16 where available" : "float32"},
       {"model", fs::path(base.prediction.model_path).filename().string()},

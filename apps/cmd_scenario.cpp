@@ -57,6 +57,9 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
   --risk-exact      disk probability by quadrature per component, not the table
   --fp32            float32 predictor products (default: bf16 operands where
                     the CPU has AVX512_BF16)
+  --w-soft W --w-hard W --risk-threshold P --sigma S
+                    risk cost weights, hard-penalty threshold and mixture
+                    spread (defaults 100, 1000, 0.1, 0.6 m; RiskOptions)
   --json            one JSON object on standard output
 )";
 
