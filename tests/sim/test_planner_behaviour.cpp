@@ -51,10 +51,12 @@ Outcome run_left_turn(double cooperativeness, double arrival_offset) {
 // clears the turn later and the car never has to brake; against c = 1 the
 // car slows for the ego, which takes the gap earlier.
 //
-// Not asserted, because it does not hold (docs/evaluation.md): a full stop
-// for a non-yielding car arriving about when the ego does. There the planner
-// turns first and the car, which in this simulator brakes for any vehicle in
-// its lane, has to brake hard; with weakly braking cars it collides.
+// Not asserted, because it does not hold (docs/evaluation.md, "The stop
+// case"): a full stop for a non-yielding car arriving about when the ego
+// does. There the planner holds or raises its speed and turns first; the car,
+// which in this simulator brakes for any vehicle in its lane, has to brake,
+// and one braking at most 2 m/s^2 is hit in 1 of the 64 runs of
+// python/aimppi_tools/left_turn_grid.py (3 of 64 with the model before v2).
 TEST(PlannerBehaviour, LetsANonYieldingAgentPassAndGoesWhenItYields) {
   const Outcome stubborn = run_left_turn(0.0, -2.0);
   const Outcome yielding = run_left_turn(1.0, -2.0);

@@ -1,0 +1,71 @@
+"""A grid of one-car left turns: does the planner wait for a car that will not yield?
+
+    /usr/bin/python3 python/aimppi_tools/left_turn_grid.py [--exe build/release/apps/aimppi]
+        [--model models/garpm.safetensors] [--threads 2] [--limit N] [-- extra run options]
+
+One oncoming car at 9 m/s; seed 7; every combination of its braking limit
+(2 m/s^2, or the scenario default 6-8), the ego's approach (12 or 25 m), the
+ego's initial speed (2 or 4 m/s), the car's arrival at the conflict relative
+to the ego's nominal arrival (-1, -0.5, 0, 0.5 s) and its cooperativeness
+(0 or 1). Prints one line per run: collision, time to clear the turn, the
+ego's lowest speed, its longest stop and the car's lowest speed (a car that
+had to brake for the ego drops well below 9 m/s).
+"""
+import argparse
+import itertools
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+
+def main(argv=None):
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.normpath(os.path.join(here, "..", ".."))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--exe", default=os.path.join(root, "build", "release", "apps", "aimppi"))
+    ap.add_argument("--model", default=os.path.join(root, "models", "garpm.safetensors"))
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--limit", type=int, default=0, help="only the first N runs (smoke test)")
+    ap.add_argument("extra", nargs="*", help="further aimppi run options (after --)")
+    a = ap.parse_args(argv)
+    collisions = runs = 0
+    with tempfile.TemporaryDirectory() as d:
+        cfg_path, log_path = os.path.join(d, "cfg.json"), os.path.join(d, "log.npz")
+        for brake, appr, v0, off, c in itertools.product(
+                [2.0, None], [12.0, 25.0], [2.0, 4.0], [-1.0, -0.5, 0.0, 0.5], [0.0, 1.0]):
+            if a.limit and runs == a.limit:
+                break
+            runs += 1
+            cfg = {"scenario": "left-turn",
+                   "traffic": {"count": 1, "arrival_offset": [off, off]},
+                   "agents": {"desired_speed": [9.0, 9.0]},
+                   "ego": {"initial_speed": v0}, "geometry": {"approach_length": appr}}
+            if brake:
+                cfg["agents"].update({"max_decel": [brake, brake], "yield_decel": [brake, brake]})
+            with open(cfg_path, "w") as f:
+                json.dump(cfg, f)
+            out = subprocess.run([a.exe, "run", "--scenario", "left-turn", "--config", cfg_path,
+                                  "--seed", "7", "--coop", str(c), "--threads", str(a.threads),
+                                  "--model", a.model, "--log", log_path, "--json", *a.extra],
+                                 capture_output=True, text=True)
+            if out.returncode != 0:
+                print(out.stderr, file=sys.stderr)
+                return 1
+            m = json.loads(out.stdout)["metrics"]
+            z = np.load(log_path)
+            collisions += bool(m["collision"])
+            t = "%.1f" % m["task_time"] if m["task_time"] is not None else "-"
+            print("brake %-4s approach %2.0f m v0 %.0f off %+.1f s c %.0f: collision %d time %4s s "
+                  "ego min %.2f m/s stopped %.1f s car min %.2f m/s"
+                  % (brake or "6-8", appr, v0, off, c, m["collision"], t, z["ego"][:, 3].min(),
+                     m["max_stopped_time"], z["agents"][:, 0, 3].min()), flush=True)
+    print("%d collisions in %d runs" % (collisions, runs))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+"""Smoke test of aimppi_tools/left_turn_grid.py: the first two runs of the
+grid against the aimppi program (AIMPPI_EXE; skipped when unset)."""
+import os
+import re
+import subprocess
+import sys
+import unittest
+
+EXE = os.environ.get("AIMPPI_EXE", "")
+SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "aimppi_tools",
+                      "left_turn_grid.py")
+
+
+@unittest.skipUnless(EXE and os.path.isfile(EXE), "AIMPPI_EXE is not set to the aimppi program")
+class LeftTurnGridSmoke(unittest.TestCase):
+    def test_two_runs(self):
+        out = subprocess.run([sys.executable, SCRIPT, "--exe", EXE, "--limit", "2",
+                              "--threads", "1"], capture_output=True, text=True, timeout=300)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        lines = out.stdout.strip().splitlines()
+        self.assertEqual(len(lines), 3)
+        for line, c in zip(lines[:2], ("0", "1")):
+            m = re.match(r"brake 2.0  approach 12 m v0 2 off -1.0 s c (\d): collision ([01]) "
+                         r"time +(\S+) s ego min ([\d.]+) m/s stopped ([\d.]+) s car min ([\d.]+)",
+                         line)
+            self.assertIsNotNone(m, line)
+            self.assertEqual(m.group(1), c)
+            self.assertLessEqual(float(m.group(6)), 9.0)
+        self.assertRegex(lines[2], r"^\d+ collisions in 2 runs$")
+
+
+if __name__ == "__main__":
+    unittest.main()
