@@ -281,11 +281,13 @@ int bench(const Args& args) {
     const double floor_ms = gemm > 0 ? (flop + rflop) / (gemm * 1e9 * threads) * 1e3 : 0.0;
     j["floor_ms"] = floor_ms;
     j["median_over_floor"] = floor_ms > 0 ? median / floor_ms : 0.0;
+    const double floor_bf16_ms =
+        gemm_bf16 > 0 ? (flop + rflop) / (gemm_bf16 * 1e9 * threads) * 1e3 : 0.0;
     if (bf16_active) {
       j["gemm_bf16_gflops_per_s_one_core"] = gemm_bf16;
-      const double fb = gemm_bf16 > 0 ? (flop + rflop) / (gemm_bf16 * 1e9 * threads) * 1e3 : 0.0;
-      j["floor_bf16_ms"] = fb;
-      j["median_over_floor_bf16"] = fb > 0 ? median / fb : 0.0;
+      j["gemm_bf16_isa"] = gemm_bf16_isa;
+      j["floor_bf16_ms"] = floor_bf16_ms;
+      j["median_over_floor_bf16"] = floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0;
     }
     t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
       << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
@@ -297,8 +299,8 @@ int bench(const Args& args) {
       << "  floor (cycle FLOPs at the float32 product rate x threads): " << floor_ms
       << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n";
     if (bf16_active) {
-      t << "  floor at the bf16 product rate: " << j["floor_bf16_ms"].get<double>()
-        << " ms, median / floor " << j["median_over_floor_bf16"].get<double>() << "\n";
+      t << "  floor at the bf16 product rate: " << floor_bf16_ms << " ms, median / floor "
+        << (floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0) << "\n";
     }
   }
   emit(args, j, t.str());

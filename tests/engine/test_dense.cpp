@@ -157,7 +157,7 @@ TEST_P(Dense, SelectTopKGreedyForced) {
   std::mt19937 g(4);
   // quant: logits rounded to integers, so that ties cross the top-K
   // boundary (about 32 logits share the largest value at V = 512), and
-  // row 5 all equal (more candidates than the ranked path takes).
+  // row 5 all equal (every logit ties).
   for (bool quant : {false, true})
     for (int V : {1, 5, 16, 33, 512}) {
       for (int top : {0, 1, 3, 8}) {

@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <numeric>
+#include <string>
 #include <thread>
 
 #include "engine/dense.hpp"
@@ -236,24 +237,38 @@ TEST(Sampler, BitIdenticalAcrossThreadsAndOrder) {
   EXPECT_FALSE(same_bits(serial, snapshot(s)));
 }
 
+// Greedy logits of every group, step, rollout and agent of one serial run
+// with the given dense kernels and bf16 request; *isa_used and *bf16_used report
+// what the sampler chose.
+std::vector<float> greedy_logits(const Fixture& f, SamplerOptions o, const test::TestScene& sc,
+                                 const char* isa, bool bf16, std::string* isa_used,
+                                 bool* bf16_used) {
+  o.greedy = true;
+  o.isa = isa;
+  o.bf16 = bf16;
+  Sampler s(f.model, o);
+  EXPECT_TRUE(s.setup_status().is_ok()) << isa;
+  EXPECT_TRUE(s.prepare(sc.input(2)).is_ok());
+  EXPECT_TRUE(s.run_serial().is_ok());
+  *isa_used = s.isa();
+  *bf16_used = s.bf16();
+  const SamplerOutput& out = s.output();
+  return std::vector<float>(out.logits, out.logits + static_cast<std::size_t>(o.groups) *
+                                                         o.future_steps * o.rollouts * sc.agents *
+                                                         out.vocab);
+}
+
 TEST(Sampler, IsaVariantsAgree) {
   Fixture f(test::small_arch());
-  SamplerOptions o = small_options();
-  o.greedy = true;
+  const SamplerOptions o = small_options();
   const test::TestScene sc =
       test::make_scene(f.vocab, 5, o.history_steps, o.future_steps, o.groups, 15);
   std::vector<std::vector<float>> logits;
   for (const DenseKernels* k : usable_dense_kernels()) {
-    o.isa = k->isa;
-    Sampler s(f.model, o);
-    ASSERT_TRUE(s.setup_status().is_ok()) << k->isa;
-    EXPECT_STREQ(s.isa(), k->isa);
-    ASSERT_TRUE(s.prepare(sc.input(2)).is_ok());
-    ASSERT_TRUE(s.run_serial().is_ok());
-    const SamplerOutput& out = s.output();
-    logits.emplace_back(out.logits, out.logits + static_cast<std::size_t>(o.groups) *
-                                                     o.future_steps * o.rollouts * sc.agents *
-                                                     out.vocab);
+    std::string isa;
+    bool bf16 = false;
+    logits.push_back(greedy_logits(f, o, sc, k->isa, false, &isa, &bf16));
+    EXPECT_EQ(isa, k->isa);
   }
   for (std::size_t v = 1; v < logits.size(); ++v) {
     for (std::size_t i = 0; i < logits[0].size(); ++i) {
@@ -269,28 +284,18 @@ TEST(Sampler, IsaVariantsAgree) {
 // move by bf16 rounding only.
 TEST(Sampler, Bf16FallsBackToFloat32) {
   Fixture f(test::small_arch());
-  SamplerOptions o = small_options();
-  o.greedy = true;
+  const SamplerOptions o = small_options();
   const test::TestScene sc =
       test::make_scene(f.vocab, 5, o.history_steps, o.future_steps, o.groups, 15);
-  const std::size_t count = static_cast<std::size_t>(o.groups) * o.future_steps * o.rollouts *
-                            sc.agents * f.model.arch().vocab;
-  auto logits_of = [&](const char* isa, bool bf16, bool expect_bf16) {
-    SamplerOptions so = o;
-    so.isa = isa;
-    so.bf16 = bf16;
-    Sampler s(f.model, so);
-    EXPECT_TRUE(s.setup_status().is_ok()) << isa;
-    EXPECT_EQ(s.bf16(), expect_bf16) << isa;
-    EXPECT_TRUE(s.prepare(sc.input(2)).is_ok());
-    EXPECT_TRUE(s.run_serial().is_ok());
-    return std::vector<float>(s.output().logits, s.output().logits + count);
-  };
   int checked = 0;
   for (const DenseKernels* k : usable_dense_kernels()) {
     const bool has_bf16 = std::string_view(k->isa) == "avx512" && find_bf16_linear() != nullptr;
-    const std::vector<float> f32 = logits_of(k->isa, false, false);
-    const std::vector<float> req = logits_of(k->isa, true, has_bf16);
+    std::string isa;
+    bool used = true;
+    const std::vector<float> f32 = greedy_logits(f, o, sc, k->isa, false, &isa, &used);
+    EXPECT_FALSE(used) << k->isa;
+    const std::vector<float> req = greedy_logits(f, o, sc, k->isa, true, &isa, &used);
+    EXPECT_EQ(used, has_bf16) << k->isa;
     ASSERT_EQ(f32.size(), req.size());
     if (!has_bf16) {
       EXPECT_EQ(std::memcmp(f32.data(), req.data(), sizeof(float) * f32.size()), 0) << k->isa;
