@@ -194,7 +194,7 @@ void build_onramp(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
   }
 }
 
-void build_left_turn(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
+Status build_left_turn(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
   const double w = c.geometry.lane_width;
   const double r = c.geometry.turn_radius;
   const double h = r - 0.5 * w;  // half size of the intersection box
@@ -230,9 +230,20 @@ void build_left_turn(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
   const double s_center0 = s_stop_center - c.geometry.approach_length;
   const Point2 pc = sc->ego_route.point_at(s_center0);
   sc->ego_start = EgoState{pc.x, pc.y - vp.center_offset(), 0.5 * kPi, c.ego.initial_speed, 0.0};
-  const double s_in =
-      first_intrusion(sc->ego_route, vp, oncoming, s_center0, sc->conflict_s + 1.0, 0.5);
-  sc->hold_s = std::isnan(s_in) ? s_stop_center : std::min(s_in - 0.5, s_stop_center + 2.0);
+  // A negative approach_length starts the ego inside the intersection (box
+  // centre on the route, still facing north: pulled up to wait for a gap); it
+  // must start outside the oncoming lane.
+  const Box start_box{pc.x, pc.y, 0.5 * kPi, vp.length, vp.width};
+  if (oncoming.box_intrudes(start_box, 0.0)) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "geometry.approach_length = %g: the ego would start inside the "
+                          "oncoming lane",
+                          c.geometry.approach_length);
+  }
+  const double s_in = first_intrusion(
+      sc->ego_route, vp, oncoming, std::min(s_center0, s_stop_center), sc->conflict_s + 1.0, 0.5);
+  sc->hold_s = std::isnan(s_in) ? s_stop_center
+                                : std::max(s_center0, std::min(s_in - 0.5, s_stop_center + 2.0));
   const double s_clr =
       first_clear(sc->ego_route, vp, oncoming, sc->conflict_s, sc->conflict_s + 30.0);
   sc->clear_s = std::isnan(s_clr) ? sc->conflict_s + vp.length : s_clr;
@@ -249,6 +260,7 @@ void build_left_turn(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
     a.s0 += shift;
     a.conflict = EgoConflict{ConflictKind::kCross, s_conf_agent, sc->conflict_s};
   }
+  return Status::ok();
 }
 
 }  // namespace
@@ -284,7 +296,7 @@ Status ScenarioConfig::validate() const {
   if (!(s = check_value("geometry.ramp_length", g.ramp_length, 15.0, 200.0))) return s;
   if (!(s = check_value("geometry.ramp_angle", g.ramp_angle, 5.0, 60.0))) return s;
   if (!(s = check_value("geometry.ramp_radius", g.ramp_radius, 10.0, 200.0))) return s;
-  if (!(s = check_value("geometry.approach_length", g.approach_length, 5.0, 150.0))) return s;
+  if (!(s = check_value("geometry.approach_length", g.approach_length, -20.0, 150.0))) return s;
   if (!(s = check_value("geometry.turn_radius", g.turn_radius, 1.5 * g.lane_width, 40.0))) return s;
   if (kind == ScenarioKind::kOnrampMerge &&
       g.ramp_radius * g.ramp_angle * kPi / 180.0 > g.ramp_length) {
@@ -372,7 +384,7 @@ Status build_scenario(const ScenarioConfig& config, Scenario* out, const Vehicle
       build_onramp(config, rng, &sc);
       break;
     case ScenarioKind::kLeftTurn:
-      build_left_turn(config, rng, &sc);
+      if (Status s = build_left_turn(config, rng, &sc); !s) return s;
       break;
   }
   for (const auto& a : sc.agents) {

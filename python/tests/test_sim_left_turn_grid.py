@@ -28,6 +28,22 @@ class LeftTurnGridSmoke(unittest.TestCase):
             self.assertLessEqual(float(m.group(6)), 9.0)
         self.assertRegex(lines[2], r"^\d+ collisions in 2 runs$")
 
+    def test_waiting_two_runs(self):
+        out = subprocess.run([sys.executable, SCRIPT, "--exe", EXE, "--waiting", "--limit", "2",
+                              "--threads", "1"], capture_output=True, text=True, timeout=300)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        lines = out.stdout.strip().splitlines()
+        self.assertEqual(len(lines), 3)
+        for line, c in zip(lines[:2], ("0", "1")):
+            m = re.match(r"seed 1 c (\d): collision ([01]) time +(\S+) s car crosses ([\d.]+) s "
+                         r"ego min near it ([\d.]+) m/s car min ([\d.]+) m/s ego first ([01])$",
+                         line)
+            self.assertIsNotNone(m, line)
+            self.assertEqual(m.group(1), c)
+            self.assertGreater(float(m.group(4)), 0.0)
+        self.assertRegex(lines[2], r"^c = 0: stopped as the car crossed in [01] of 1; "
+                                   r"c = 1: turned first in [01] of 1; [0-2] collisions$")
+
 
 if __name__ == "__main__":
     unittest.main()

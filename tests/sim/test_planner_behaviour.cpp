@@ -1,11 +1,15 @@
 // The interaction-aware planner (method "ours", the shipped model) in the
-// simulator: facing an oncoming vehicle that reaches the conflict point 2 s
-// before the ego, it lets a certainly non-yielding vehicle (c = 0) pass
-// first and goes first when the vehicle certainly yields (c = 1), without
-// colliding in either case.
+// simulator, one oncoming car in a left turn. Waiting at the edge of the
+// oncoming lane, it stops for a car that certainly does not yield (c = 0,
+// braking at most 2 m/s^2) and goes first when the car certainly yields
+// (c = 1). On the approach, it lets a non-yielding car that reaches the
+// conflict point 2 s before the ego pass first and goes first when the car
+// yields. No collision in any case.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "aimppi/sim/episode.hpp"
@@ -19,11 +23,31 @@ namespace {
 struct Outcome {
   Metrics metrics;
   double agent_min_speed = 0.0;  // m/s, over the episode
+  // Ego's lowest speed within 0.5 s of the car's centre crossing the ego's
+  // route (the car's nearest approach to the conflict point), m/s.
+  double ego_speed_while_car_crosses = 0.0;
+  double car_crossing_time = 0.0;  // s
 };
 
-Outcome run_left_turn(double cooperativeness, double arrival_offset) {
+struct LeftTurn {
+  double cooperativeness = 0.0;
+  double arrival_offset = -2.0;  // s, car's arrival minus the ego's nominal one
+  double approach = 25.0;        // m, the scenario's default
+  double ego_speed = 4.0;        // m/s, initial
+  double car_max_decel = 0.0;    // m/s^2, 0: the scenario's default range
+  std::uint64_t seed = 7;
+};
+
+Outcome run_left_turn(const LeftTurn& t) {
   ScenarioConfig cfg = default_config(ScenarioKind::kLeftTurn);
-  cfg.seed = 7;
+  cfg.seed = t.seed;
+  cfg.geometry.approach_length = t.approach;
+  cfg.ego.initial_speed = t.ego_speed;
+  if (t.car_max_decel > 0.0) {
+    cfg.agents.max_decel = {t.car_max_decel, t.car_max_decel};
+    cfg.agents.yield_decel = {t.car_max_decel, t.car_max_decel};
+  }
+  const double arrival_offset = t.arrival_offset, cooperativeness = t.cooperativeness;
   cfg.traffic.count = 1;
   cfg.traffic.arrival_offset = {arrival_offset, arrival_offset};
   cfg.agents.desired_speed = {9.0, 9.0};
@@ -40,26 +64,81 @@ Outcome run_left_turn(double cooperativeness, double arrival_offset) {
   Outcome out;
   out.metrics = compute_metrics(scenario, log);
   out.agent_min_speed = 1e9;
+  const Point2 conflict = scenario.ego_route.point_at(scenario.conflict_s);
+  int crossing = 0;
   for (int k = 0; k < log.num_steps; ++k) {
     out.agent_min_speed = std::min(out.agent_min_speed, log.agent(k, 0).speed);
+    if (std::abs(log.agent(k, 0).y - conflict.y) < std::abs(log.agent(crossing, 0).y - conflict.y))
+      crossing = k;
+  }
+  out.car_crossing_time = crossing * log.dt;
+  out.ego_speed_while_car_crosses = 1e9;
+  for (int k = std::max(crossing - 5, 0); k <= std::min(crossing + 5, log.num_steps - 1); ++k) {
+    out.ego_speed_while_car_crosses = std::min(out.ego_speed_while_car_crosses, log.ego[k].speed);
   }
   return out;
 }
 
-// One oncoming car at 9 m/s reaching the conflict 2 s before the ego's
-// nominal arrival. Against c = 0 (never yields) the ego lets it pass: it
-// clears the turn later and the car never has to brake; against c = 1 the
-// car slows for the ego, which takes the gap earlier.
-//
-// Not asserted, because it does not hold (docs/evaluation.md, "The stop
-// case"): a full stop for a non-yielding car arriving about when the ego
-// does. There the planner holds or raises its speed and turns first; the car,
-// which in this simulator brakes for any vehicle in its lane, has to brake,
-// and one braking at most 2 m/s^2 is hit in 1 of the 64 runs of
-// python/aimppi_tools/left_turn_grid.py (3 of 64 with the model before v2).
+// The ego at rest, pulled up to the edge of the oncoming lane (its box 6 m
+// past the stop line, just outside the lane), a car at 9 m/s arriving 0.8 s
+// after the ego's nominal arrival; seeds 1-9 (the car's length, start speed
+// and reaction time, the planner's noise). A non-yielding car that cannot
+// stop for it (c = 0, at most 2 m/s^2): the ego edges along the lane edge,
+// stops as the car crosses and turns behind it, in every seed. A yielding
+// car (c = 1, the default braking 6-8 m/s^2): the ego turns first and the
+// car brakes for it, in 7 of the 9 seeds (in seeds 5 and 7 it waits for the
+// car as for the non-yielding one).
+TEST(PlannerBehaviour, StopsForANonYieldingCarAndGoesFirstWhenItYields) {
+  int went_first = 0;
+  for (std::uint64_t seed = 1; seed <= 9; ++seed) {
+    LeftTurn t;
+    t.approach = -6.0;
+    t.ego_speed = 0.0;
+    t.arrival_offset = 0.8;
+    t.seed = seed;
+    LeftTurn stubborn_case = t, yielding_case = t;
+    stubborn_case.cooperativeness = 0.0;
+    stubborn_case.car_max_decel = 2.0;
+    yielding_case.cooperativeness = 1.0;
+    const Outcome stubborn = run_left_turn(stubborn_case);
+    const Outcome yielding = run_left_turn(yielding_case);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EXPECT_FALSE(stubborn.metrics.collision);
+    EXPECT_FALSE(yielding.metrics.collision);
+    EXPECT_TRUE(stubborn.metrics.task_done);
+    EXPECT_TRUE(yielding.metrics.task_done);
+    // Stopped (below 0.1 m/s) as the non-yielding car crossed, which did
+    // not have to brake (it starts at 0.8-1 times its 9 m/s), and turned
+    // after it.
+    EXPECT_LT(stubborn.ego_speed_while_car_crosses, 0.1)
+        << "car crossing at " << stubborn.car_crossing_time << " s";
+    EXPECT_GT(stubborn.agent_min_speed, 7.0);
+    EXPECT_GT(stubborn.metrics.task_time, stubborn.car_crossing_time);
+    // Against the yielding car: turned first, and the car slowed for it.
+    if (yielding.metrics.task_done && yielding.metrics.task_time < yielding.car_crossing_time &&
+        yielding.agent_min_speed < 3.0 && yielding.ego_speed_while_car_crosses > 1.0) {
+      ++went_first;
+    }
+  }
+  EXPECT_GE(went_first, 7);
+}
+
+// On the approach, the planner does not stop for the non-yielding car: it
+// times its arrival (slows so that the car passes first) where stopping is
+// not needed, and with the car arriving about when it does it may turn first
+// and make the car brake (docs/evaluation.md, "The stop case": with a car
+// braking at most 2 m/s^2, 1 collision in the 64 runs of
+// python/aimppi_tools/left_turn_grid.py, 3 of 64 with the model before v2).
 TEST(PlannerBehaviour, LetsANonYieldingAgentPassAndGoesWhenItYields) {
-  const Outcome stubborn = run_left_turn(0.0, -2.0);
-  const Outcome yielding = run_left_turn(1.0, -2.0);
+  LeftTurn stubborn_case, yielding_case;
+  stubborn_case.cooperativeness = 0.0;
+  yielding_case.cooperativeness = 1.0;
+  const Outcome stubborn = run_left_turn(stubborn_case);
+  const Outcome yielding = run_left_turn(yielding_case);
+  printf("DBG %g %g %g %g | %g %g %g %g\n", stubborn.ego_speed_while_car_crosses,
+         stubborn.agent_min_speed, stubborn.metrics.task_time, stubborn.car_crossing_time,
+         yielding.ego_speed_while_car_crosses, yielding.agent_min_speed, yielding.metrics.task_time,
+         yielding.car_crossing_time);
   EXPECT_FALSE(stubborn.metrics.collision);
   EXPECT_FALSE(yielding.metrics.collision);
   ASSERT_TRUE(stubborn.metrics.task_done);

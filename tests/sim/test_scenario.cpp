@@ -136,6 +136,22 @@ TEST(Scenario, GeometryOfEachFamily) {
 
   ASSERT_TRUE(build_scenario(default_config(ScenarioKind::kLeftTurn), &sc).is_ok());
   EXPECT_EQ(sc.road.lanes.size(), 6u);
+  {
+    // Pulled up past the stop line: allowed while the box is outside the
+    // oncoming lane, where the hold point is the start itself.
+    ScenarioConfig waiting = default_config(ScenarioKind::kLeftTurn);
+    waiting.geometry.approach_length = -6.0;
+    Scenario ws;
+    ASSERT_TRUE(build_scenario(waiting, &ws).is_ok());
+    const Box start{ws.ego_start.x, ws.ego_start.y + ws.vehicle.center_offset(),
+                    ws.ego_start.heading, ws.vehicle.length, ws.vehicle.width};
+    EXPECT_FALSE(ws.road.find(2)->box_intrudes(start));
+    EXPECT_LT(ws.hold_s, ws.conflict_s);
+    waiting.geometry.approach_length = -7.0;
+    const Status s = build_scenario(waiting, &ws);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidOption);
+    EXPECT_NE(s.message().find("oncoming lane"), std::string::npos) << s.message();
+  }
   EXPECT_LT(sc.hold_s, sc.conflict_s);
   EXPECT_GT(sc.clear_s, sc.conflict_s);
   for (const auto& a : sc.agents) EXPECT_EQ(a.conflict.kind, ConflictKind::kCross);

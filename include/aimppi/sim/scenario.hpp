@@ -77,7 +77,9 @@ struct GeometryOptions {
   double ramp_length = 40.0;  // on-ramp: ego start to the merge point along the ramp, m, [15, 200]
   double ramp_angle = 25.0;   // on-ramp: angle of the ramp to the main lane, degrees, [5, 60]
   double ramp_radius = 30.0;  // on-ramp: radius of the arc joining the main lane, m, [10, 200]
-  double approach_length = 25.0;  // left turn: ego start to the stop line, m, [5, 150]
+  double approach_length = 25.0;  // left turn: ego start to the stop line, m, [-20, 150];
+                                  // negative: past it along the turn, facing north, and the
+                                  // start box must be outside the oncoming lane
   double turn_radius = 9.0;       // left turn: radius of the turn, m, [1.5 lane_width, 40]
 };
 
