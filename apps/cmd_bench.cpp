@@ -74,51 +74,84 @@ double quantile(std::vector<double> v, double q) {
   return v[i];
 }
 
-// Single-thread float matrix-product rate (GFLOP/s) of the engine's dense
-// kernels (Eigen, dispatched to the CPU's widest instruction set) at the
-// predictor's batched shape: rows = 128 rollouts x 9 agents, 64 -> 256
-// (the stacked query/key/value/gate projection). Best of 5. bf16: the same
-// product through the bf16 kernel (0 when the CPU has none).
-double gemm_gflops(const char** isa, bool bf16 = false) {
+// Float matrix-product rate (GFLOP/s) of the engine's dense kernels (Eigen,
+// dispatched to the CPU's widest instruction set) at the predictor's batched
+// shape: rows = 128 rollouts x 9 agents, 64 -> 256 (the stacked
+// query/key/value/gate projection), on `threads` threads at once (each its
+// own product; the total rate), best of 5. bf16: the same product through
+// the bf16 kernel (0 when the CPU has none). One thread gives the one-core
+// rate; all threads what the cores deliver together on this machine, which
+// on a shared host can be less than threads x the one-core rate.
+double gemm_gflops(const char** isa, bool bf16 = false, int threads = 1) {
   const engine::DenseKernels& k = engine::best_dense_kernels();
   *isa = k.isa;
   const int n = 1152, in = 64, out = 256;
-  std::vector<float> x(static_cast<std::size_t>(n) * in), w(static_cast<std::size_t>(out) * in),
-      y(static_cast<std::size_t>(n) * out);
-  for (std::size_t i = 0; i < x.size(); ++i)
-    x[i] = static_cast<float>((i * 7919) % 200) * 0.01f - 1.0f;
-  for (std::size_t i = 0; i < w.size(); ++i)
-    w[i] = static_cast<float>((i * 104729) % 200) * 0.01f - 1.0f;
-  // The bf16 kernel on the same shape, with the weights packed once as the
-  // predictor does.
   const engine::Bf16LinearKernel* bk = bf16 ? engine::find_bf16_linear() : nullptr;
   if (bf16 && bk == nullptr) return 0.0;
-  std::vector<std::uint16_t> wp;
-  if (bk != nullptr) {
-    wp.assign(engine::bf16_packed_elements(out, in), 0);
-    engine::pack_bf16_weights(w.data(), out, in, wp.data());
-    *isa = bk->isa;
+  if (bk != nullptr) *isa = bk->isa;
+  struct Job {
+    std::vector<float> x, w, y;
+    std::vector<std::uint16_t> wp;
+  };
+  std::vector<Job> jobs(static_cast<std::size_t>(std::max(threads, 1)));
+  for (Job& jb : jobs) {
+    jb.x.resize(static_cast<std::size_t>(n) * in);
+    jb.w.resize(static_cast<std::size_t>(out) * in);
+    jb.y.resize(static_cast<std::size_t>(n) * out);
+    for (std::size_t i = 0; i < jb.x.size(); ++i)
+      jb.x[i] = static_cast<float>((i * 7919) % 200) * 0.01f - 1.0f;
+    for (std::size_t i = 0; i < jb.w.size(); ++i)
+      jb.w[i] = static_cast<float>((i * 104729) % 200) * 0.01f - 1.0f;
+    // The bf16 kernel on the same shape, with the weights packed once as
+    // the predictor does.
+    if (bk != nullptr) {
+      jb.wp.assign(engine::bf16_packed_elements(out, in), 0);
+      engine::pack_bf16_weights(jb.w.data(), out, in, jb.wp.data());
+    }
   }
-  double best = 0.0;
-  for (int rep = 0; rep < 5; ++rep) {
-    const int iters = 50;
-    const auto t0 = std::chrono::steady_clock::now();
+  const int iters = 50;
+  auto run = [&](Job& jb) {
     for (int i = 0; i < iters; ++i) {
       if (bk != nullptr) {
-        bk->linear(x.data(), in, n, in, wp.data(), nullptr, out, y.data(), out,
+        bk->linear(jb.x.data(), in, n, in, jb.wp.data(), nullptr, out, jb.y.data(), out,
                    engine::LinearMode::kSet);
       } else {
-        k.linear(x.data(), in, n, in, w.data(), nullptr, out, y.data(), out,
+        k.linear(jb.x.data(), in, n, in, jb.w.data(), nullptr, out, jb.y.data(), out,
                  engine::LinearMode::kSet);
       }
     }
+  };
+  double best = 0.0;
+  for (int rep = 0; rep < 5; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < jobs.size(); ++t) pool.emplace_back(run, std::ref(jobs[t]));
+    run(jobs[0]);
+    for (auto& th : pool) th.join();
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    best = std::max(best, 2.0 * n * in * out * iters / s / 1e9);
+    best = std::max(best, 2.0 * n * in * out * iters * static_cast<double>(jobs.size()) / s / 1e9);
   }
-  volatile float sink = y[0];
+  volatile float sink = jobs[0].y[0];
   (void)sink;
   return best;
 }
+
+// The rates of gemm_gflops measured before and after the timed cycles (the
+// best of the two: the machine's load changes within a run).
+struct Rates {
+  double one = 0, all = 0, bf16_one = 0, bf16_all = 0;
+  const char* isa = "";
+  const char* bf16_isa = "";
+  void measure(bool products, bool bf16, int threads) {
+    if (!products) return;
+    one = std::max(one, gemm_gflops(&isa, false, 1));
+    all = std::max(all, gemm_gflops(&isa, false, threads));
+    if (bf16) {
+      bf16_one = std::max(bf16_one, gemm_gflops(&bf16_isa, true, 1));
+      bf16_all = std::max(bf16_all, gemm_gflops(&bf16_isa, true, threads));
+    }
+  }
+};
 
 }  // namespace
 
@@ -179,6 +212,9 @@ int bench(const Args& args) {
   std::vector<double> ms, stage[6], flops, risk_flops, chosen_tracking, chosen_risk,
       largest_cluster;
   ms.reserve(cycles);
+  const bool products = opt.method != Method::kTrackingOnly;
+  Rates rates;
+  rates.measure(products, bf16_active, threads);
   for (int c = 0; c < warmup + cycles; ++c) {
     const auto t0 = std::chrono::steady_clock::now();
     const Plan& plan = planner.plan(w.scene);
@@ -219,10 +255,11 @@ int bench(const Args& args) {
       w.scene = std::move(again.scene);
     }
   }
-  const char* gemm_isa = "";
-  const double gemm = opt.method == Method::kTrackingOnly ? 0.0 : gemm_gflops(&gemm_isa);
-  const char* gemm_bf16_isa = "";
-  const double gemm_bf16 = bf16_active ? gemm_gflops(&gemm_bf16_isa, true) : 0.0;
+  rates.measure(products, bf16_active, threads);
+  const char* gemm_isa = rates.isa;
+  const double gemm = rates.one;
+  const char* gemm_bf16_isa = rates.bf16_isa;
+  const double gemm_bf16 = rates.bf16_one;
   const double median = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
   const double steps = static_cast<double>(opt.mppi.samples) * opt.mppi.steps;
   const double rate = steps / (median * 1e-3);
@@ -283,11 +320,23 @@ int bench(const Args& args) {
     j["median_over_floor"] = floor_ms > 0 ? median / floor_ms : 0.0;
     const double floor_bf16_ms =
         gemm_bf16 > 0 ? (flop + rflop) / (gemm_bf16 * 1e9 * threads) * 1e3 : 0.0;
+    // The same FLOPs at the rate the threads reach together (measured, not
+    // threads x one core).
+    const double floor_all_ms = rates.all > 0 ? (flop + rflop) / (rates.all * 1e9) * 1e3 : 0.0;
+    const double floor_bf16_all_ms =
+        rates.bf16_all > 0 ? (flop + rflop) / (rates.bf16_all * 1e9) * 1e3 : 0.0;
+    j["gemm_gflops_per_s_all_threads"] = rates.all;
+    j["floor_all_threads_ms"] = floor_all_ms;
+    j["median_over_floor_all_threads"] = floor_all_ms > 0 ? median / floor_all_ms : 0.0;
     if (bf16_active) {
       j["gemm_bf16_gflops_per_s_one_core"] = gemm_bf16;
       j["gemm_bf16_isa"] = gemm_bf16_isa;
       j["floor_bf16_ms"] = floor_bf16_ms;
       j["median_over_floor_bf16"] = floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0;
+      j["gemm_bf16_gflops_per_s_all_threads"] = rates.bf16_all;
+      j["floor_bf16_all_threads_ms"] = floor_bf16_all_ms;
+      j["median_over_floor_bf16_all_threads"] =
+          floor_bf16_all_ms > 0 ? median / floor_bf16_all_ms : 0.0;
     }
     t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
       << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
@@ -297,10 +346,17 @@ int bench(const Args& args) {
       << "  risk: " << rflop / 1e9 << " GFLOP counted ("
       << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s over the stage's span)\n"
       << "  floor (cycle FLOPs at the float32 product rate x threads): " << floor_ms
-      << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n";
+      << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n"
+      << "  matrix product on " << threads << " thread(s) at once: " << rates.all << " GFLOP/s"
+      << (bf16_active ? ", bf16 " + std::to_string(rates.bf16_all) + " GFLOP/s" : "")
+      << "; floor at that float32 rate " << floor_all_ms << " ms, median / floor "
+      << (floor_all_ms > 0 ? median / floor_all_ms : 0.0) << "\n";
     if (bf16_active) {
-      t << "  floor at the bf16 product rate: " << floor_bf16_ms << " ms, median / floor "
-        << (floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0) << "\n";
+      t << "  floor at the bf16 product rate: " << floor_bf16_ms
+        << " ms (x threads), median / floor " << (floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0)
+        << "; at the " << threads << "-thread bf16 rate " << floor_bf16_all_ms
+        << " ms, median / floor " << (floor_bf16_all_ms > 0 ? median / floor_bf16_all_ms : 0.0)
+        << "\n";
     }
   }
   emit(args, j, t.str());

@@ -111,6 +111,24 @@ inline float dot16x2(const float* a, const float* b, const float* c, const float
 #endif
 }
 
+#if defined(__AVX512F__)
+// The sums of four 16-float vectors as the four floats of one 128-bit
+// vector (a transposing tree: 13 instructions for what four separate
+// horizontal sums do in about 36, and no serial chain).
+inline __m128 sum4x16(__m512 p0, __m512 p1, __m512 p2, __m512 p3) {
+  // Per 128-bit lane: [p0_0+p0_2, p1_0+p1_2, p0_1+p0_3, p1_1+p1_3], same for p2/p3.
+  const __m512 s01 = _mm512_add_ps(_mm512_unpacklo_ps(p0, p1), _mm512_unpackhi_ps(p0, p1));
+  const __m512 s23 = _mm512_add_ps(_mm512_unpacklo_ps(p2, p3), _mm512_unpackhi_ps(p2, p3));
+  // Per 128-bit lane: the lane's sums of p0, p1, p2, p3.
+  const __m512 t = _mm512_add_ps(
+      _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(s01), _mm512_castps_pd(s23))),
+      _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(s01), _mm512_castps_pd(s23))));
+  const __m512 u = _mm512_add_ps(t, _mm512_shuffle_f32x4(t, t, _MM_SHUFFLE(1, 0, 3, 2)));
+  const __m512 v = _mm512_add_ps(u, _mm512_shuffle_f32x4(u, u, _MM_SHUFFLE(2, 3, 0, 1)));
+  return _mm512_castps512_ps128(v);
+}
+#endif
+
 // The per-row part of the attention: scores, softmax, value and edge
 // aggregation. DH/EH > 0 fix the head and edge widths at compile time (the
 // shipped 16/16 fill one AVX-512 register: one fused reduction per score).
@@ -135,7 +153,35 @@ void attention_rows(const AttentionArgs& a) {
     const float* qe = a.qe + static_cast<long>(i) * he;
     const std::int32_t* src = a.sources + static_cast<long>(i) * a.max_sources;
     const float* e = a.edges + static_cast<long>(i) * a.max_sources * eh;
-    for (int j = 0; j < m; ++j) {
+    bool scored = false;
+#if defined(__AVX512F__)
+    if constexpr (DH == 16 && EH == 16) {
+      if (H == 4) {
+        // The four heads' scores of a source at once.
+        const __m512 q0 = _mm512_loadu_ps(q), q1 = _mm512_loadu_ps(q + 16),
+                     q2 = _mm512_loadu_ps(q + 32), q3 = _mm512_loadu_ps(q + 48);
+        const __m512 e0 = _mm512_loadu_ps(qe), e1 = _mm512_loadu_ps(qe + 16),
+                     e2 = _mm512_loadu_ps(qe + 32), e3 = _mm512_loadu_ps(qe + 48);
+        const __m128 sc4 = _mm_set1_ps(scale);
+        for (int j = 0; j < m; ++j) {
+          const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
+          const __m512 ej = _mm512_loadu_ps(e + j * 16);
+          const __m512 p0 = _mm512_fmadd_ps(e0, ej, _mm512_mul_ps(q0, _mm512_loadu_ps(kj)));
+          const __m512 p1 = _mm512_fmadd_ps(e1, ej, _mm512_mul_ps(q1, _mm512_loadu_ps(kj + 16)));
+          const __m512 p2 = _mm512_fmadd_ps(e2, ej, _mm512_mul_ps(q2, _mm512_loadu_ps(kj + 32)));
+          const __m512 p3 = _mm512_fmadd_ps(e3, ej, _mm512_mul_ps(q3, _mm512_loadu_ps(kj + 48)));
+          alignas(16) float r[4];
+          _mm_store_ps(r, _mm_mul_ps(sum4x16(p0, p1, p2, p3), sc4));
+          score[j] = r[0];
+          score[m + j] = r[1];
+          score[2 * m + j] = r[2];
+          score[3 * m + j] = r[3];
+        }
+        scored = true;
+      }
+    }
+#endif
+    for (int j = 0; j < m && !scored; ++j) {
       const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
       const float* ej = e + j * eh;
       for (int h = 0; h < H; ++h) {
@@ -197,8 +243,50 @@ void attention_rows(const AttentionArgs& a) {
   }
 }
 
+#if defined(__AVX512F__)
+// y[i, 0:16] (=|+=) x[i, 0:16] w^T for w [16 out, 16 in] row-major: the
+// per-head 16 x 16 products of the attention, with w^T held in registers
+// (Eigen's general product spends more on packing than on these).
+template <bool kAdd>
+void product16(const float* x, int ld_x, int n, const float* w, float* y, int ld_y) {
+  alignas(64) float wt[16][16];
+  for (int k = 0; k < 16; ++k)
+    for (int c = 0; c < 16; ++c) wt[k][c] = w[c * 16 + k];
+  __m512 r[16];
+  for (int k = 0; k < 16; ++k) r[k] = _mm512_load_ps(wt[k]);
+  for (int i = 0; i < n; ++i) {
+    const float* xi = x + static_cast<long>(i) * ld_x;
+    float* yi = y + static_cast<long>(i) * ld_y;
+    // Two chains of 8 FMAs (latency), summed at the end.
+    __m512 a0 = _mm512_mul_ps(_mm512_set1_ps(xi[0]), r[0]);
+    __m512 a1 = _mm512_mul_ps(_mm512_set1_ps(xi[1]), r[1]);
+    for (int k = 2; k < 16; k += 2) {
+      a0 = _mm512_fmadd_ps(_mm512_set1_ps(xi[k]), r[k], a0);
+      a1 = _mm512_fmadd_ps(_mm512_set1_ps(xi[k + 1]), r[k + 1], a1);
+    }
+    __m512 acc = _mm512_add_ps(a0, a1);
+    if constexpr (kAdd) acc = _mm512_add_ps(acc, _mm512_loadu_ps(yi));
+    _mm512_storeu_ps(yi, acc);
+  }
+}
+#endif
+
 void attention_impl(const AttentionArgs& a) {
   const int H = a.heads, dh = a.head_dim, eh = a.edge_hidden, he = H * eh;
+#if defined(__AVX512F__)
+  if (dh == 16 && eh == 16) {
+    for (int h = 0; h < H; ++h) {
+      product16<false>(a.q + h * 16, a.ld_q, a.n, a.ke_wt + static_cast<long>(h) * 256,
+                       a.qe + h * 16, he);
+    }
+    attention_rows<16, 16>(a);
+    for (int h = 0; h < H; ++h) {
+      product16<true>(a.ebar + h * 16, he, a.n, a.ve_w + static_cast<long>(h) * 256, a.agg + h * 16,
+                      a.ld_agg);
+    }
+    return;
+  }
+#endif
   // qe_h = Wke_h^T q_h for every row: the edge part of the keys moved onto
   // the query (per head: [n, dh] x [dh, eh]).
   for (int h = 0; h < H; ++h) {
@@ -339,6 +427,80 @@ inline float block_max(const float* v, int n) {
   return Eigen::Map<const Eigen::ArrayXf>(v, n).maxCoeff();
 }
 
+#if defined(__AVX512F__)
+// Top-K without branches on the data, for the common case: the K-th
+// largest block maximum (with multiplicity) bounds the top-K logits from
+// below (every top-K logit lies in a block whose maximum is at least it),
+// the logits >= that bound are compressed into a candidate list (at most
+// kCap; usually little more than K) in increasing index order, and each
+// candidate's position in the order (value desc, index asc) is counted
+// against all others; those below K are scattered to val/idx. The same
+// result as the insertion below. Returns false (caller falls back) for NaN
+// block maxima or more than kCap candidates. cv/ci: kCap floats each.
+constexpr int kRankCap = 64;
+inline bool topk_ranked(const float* l, int V, int K, const float* bmax, int nblk, float* val,
+                        std::int32_t* idx, float* cv, float* ci) {
+  constexpr int kBlock = 16;
+  const __m512i ones = _mm512_set1_epi32(1);
+  // floor = max{b_i : #{j : b_j >= b_i} >= K}: the K-th largest maximum.
+  float floor_v = -__builtin_inff();
+  if (nblk >= K) {
+    __m512 fl = _mm512_set1_ps(-__builtin_inff());
+    for (int i0 = 0; i0 < nblk; i0 += 16) {
+      const int ni = nblk - i0 < 16 ? nblk - i0 : 16;
+      const __mmask16 valid = static_cast<__mmask16>(ni == 16 ? 0xffffu : (1u << ni) - 1u);
+      const __m512 bi = _mm512_maskz_loadu_ps(valid, bmax + i0);
+      if (_mm512_mask_cmp_ps_mask(valid, bi, bi, _CMP_UNORD_Q) != 0) return false;
+      __m512i cnt = _mm512_setzero_si512();
+      for (int j = 0; j < nblk; ++j) {
+        const __mmask16 ge = _mm512_cmp_ps_mask(_mm512_set1_ps(bmax[j]), bi, _CMP_GE_OQ);
+        cnt = _mm512_mask_add_epi32(cnt, ge, cnt, ones);
+      }
+      const __mmask16 enough =
+          valid & _mm512_cmp_epi32_mask(cnt, _mm512_set1_epi32(K), _MM_CMPINT_NLT);
+      fl = _mm512_mask_max_ps(fl, enough, fl, bi);
+    }
+    floor_v = _mm512_reduce_max_ps(fl);
+  }
+  // Candidates, in increasing index order.
+  const __m512 fv = _mm512_set1_ps(floor_v);
+  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  int c = 0;
+  for (int b = 0; b < nblk; ++b) {
+    if (!(bmax[b] >= floor_v)) continue;
+    const int b0 = b * kBlock;
+    const int nb = V - b0 < kBlock ? V - b0 : kBlock;
+    const __mmask16 valid = static_cast<__mmask16>(nb == 16 ? 0xffffu : (1u << nb) - 1u);
+    const __m512 x = _mm512_maskz_loadu_ps(valid, l + b0);
+    const __mmask16 m = valid & _mm512_cmp_ps_mask(x, fv, _CMP_GE_OQ);
+    const int add = __builtin_popcount(m);
+    if (c + add > kRankCap) return false;
+    _mm512_mask_compressstoreu_ps(cv + c, m, x);
+    _mm512_mask_compressstoreu_epi32(ci + c, m, _mm512_add_epi32(lane, _mm512_set1_epi32(b0)));
+    c += add;
+  }
+  // rank_c = #{d : v_d > v_c or (v_d == v_c and d < c)}: ranks are 0..c-1.
+  for (int r0 = 0; r0 < c; r0 += 16) {
+    const int nr = c - r0 < 16 ? c - r0 : 16;
+    const __mmask16 valid = static_cast<__mmask16>(nr == 16 ? 0xffffu : (1u << nr) - 1u);
+    const __m512 vr = _mm512_maskz_loadu_ps(valid, cv + r0);
+    const __m512i pos = _mm512_add_epi32(lane, _mm512_set1_epi32(r0));
+    __m512i rank = _mm512_setzero_si512();
+    for (int d = 0; d < c; ++d) {
+      const __m512 vd = _mm512_set1_ps(cv[d]);
+      const __mmask16 gt = _mm512_cmp_ps_mask(vd, vr, _CMP_GT_OQ);
+      const __mmask16 eq = _mm512_cmp_ps_mask(vd, vr, _CMP_EQ_OQ) &
+                           _mm512_cmp_epi32_mask(_mm512_set1_epi32(d), pos, _MM_CMPINT_LT);
+      rank = _mm512_mask_add_epi32(rank, gt | eq, rank, ones);
+    }
+    const __mmask16 keep = valid & _mm512_cmp_epi32_mask(rank, _mm512_set1_epi32(K), _MM_CMPINT_LT);
+    _mm512_mask_i32scatter_ps(val, keep, rank, vr, 4);
+    _mm512_mask_i32scatter_epi32(idx, keep, rank, _mm512_maskz_loadu_epi32(valid, ci + r0), 4);
+  }
+  return c >= K;
+}
+#endif
+
 void select_impl(const SelectArgs& a) {
   constexpr int kBlock = 16;
   const int V = a.vocab;
@@ -406,23 +568,33 @@ void select_impl(const SelectArgs& a) {
         ids[p] = k;
         return cnt;
       };
-      const int kb = K < nblk ? K : nblk;
-      int nbl = 0;
-      for (int b = 0; b < nblk; ++b) nbl = insert(nbl, kb, bmax[b], b, bval, bidx);
-      // The K block maxima are K logits >= bval[kb - 1], so no top-K logit
-      // is below it: a vectorised comparison leaves few candidates per block.
-      const float floor_v = nbl == K ? bval[K - 1] : -__builtin_inff();
-      int cnt = 0;
-      for (int c = 0; c < nbl; ++c) {
-        const int b0 = bidx[c] * kBlock;
-        const int nb = V - b0 < kBlock ? V - b0 : kBlock;
-        unsigned mask = ge_mask(l + b0, nb, floor_v);
-        while (mask != 0) {
-          const int k = __builtin_ctz(mask);
-          mask &= mask - 1;
-          cnt = insert(cnt, K, l[b0 + k], b0 + k, val, idx);
+#if defined(__AVX512F__)
+      if (V >= 128 && topk_ranked(l, V, K, bmax, nblk, val, idx, bval + K, bval + K + kRankCap)) {
+        goto chosen;
+      }
+#endif
+      {
+        const int kb = K < nblk ? K : nblk;
+        int nbl = 0;
+        for (int b = 0; b < nblk; ++b) nbl = insert(nbl, kb, bmax[b], b, bval, bidx);
+        // The K block maxima are K logits >= bval[kb - 1], so no top-K logit
+        // is below it: a vectorised comparison leaves few candidates per block.
+        const float floor_v = nbl == K ? bval[K - 1] : -__builtin_inff();
+        int cnt = 0;
+        for (int c = 0; c < nbl; ++c) {
+          const int b0 = bidx[c] * kBlock;
+          const int nb = V - b0 < kBlock ? V - b0 : kBlock;
+          unsigned mask = ge_mask(l + b0, nb, floor_v);
+          while (mask != 0) {
+            const int k = __builtin_ctz(mask);
+            mask &= mask - 1;
+            cnt = insert(cnt, K, l[b0 + k], b0 + k, val, idx);
+          }
         }
       }
+#if defined(__AVX512F__)
+    chosen:
+#endif
       const float mx = val[0];
       token = idx[0];
       float* wk = val + K;

@@ -3,6 +3,8 @@
 // lane (beyond the disk kernel's window) costs only the distance test.
 #pragma once
 
+#include <cmath>
+
 #include "kernels/kernels.hpp"
 #include "kernels/simd_common.hpp"
 #include "kernels/simd_disk.hpp"
@@ -43,8 +45,44 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
   }
   const F inv_sigma(1.0f / g.sigma);
   const F b_norm((g.ego_radius + g.agent_radius) * (1.0f / g.sigma));
+  // With the table, a component whose agent circles are all beyond the
+  // table's reach from the box around this batch's ego circle centres adds
+  // exactly 0 (the table's tail) to every lane: it is skipped. The reach
+  // carries a margin for rounding; NaN poses or weights disable the skip so
+  // that they propagate as without it.
+  bool skip_far = g.table != nullptr;
+  float bx0 = 0, bx1 = 0, by0 = 0, by1 = 0, reach2 = 0;
+  if (skip_far) {
+    F nx(INFINITY), xx(-INFINITY), ny(INFINITY), xy(-INFINITY);
+    for (int e = 0; e < g.ego_circles; ++e) {
+      nx = xsimd::min(nx, cx[e]);
+      xx = xsimd::max(xx, cx[e]);
+      ny = xsimd::min(ny, cy[e]);
+      xy = xsimd::max(xy, cy[e]);
+    }
+    skip_far =
+        !xsimd::any(xsimd::isnan(x) || xsimd::isnan(y) || xsimd::isnan(c) || xsimd::isnan(s));
+    bx0 = reduce_min<A>(nx, INFINITY);
+    bx1 = reduce_max<A>(xx, -INFINITY);
+    by0 = reduce_min<A>(ny, INFINITY);
+    by1 = reduce_max<A>(xy, -INFINITY);
+    const float reach = static_cast<float>(g.table_size - 1) / g.table_inv_step * g.sigma * 1.001f +
+                        1e-3f;  // m, between circle centres
+    reach2 = reach * reach;
+  }
   F acc(0.0f);
   for (int h = 0; h < hyps; ++h) {
+    if (skip_far && std::isfinite(w[h])) {
+      bool far = true;
+      for (int a = 0; a < g.agent_circles && far; ++a) {
+        const float mx = ax[h] + g.agent_offsets[a] * ac[h];
+        const float my = ay[h] + g.agent_offsets[a] * as[h];
+        const float dx = mx < bx0 ? bx0 - mx : (mx > bx1 ? mx - bx1 : 0.0f);
+        const float dy = my < by0 ? by0 - my : (my > by1 ? my - by1 : 0.0f);
+        far = std::isfinite(mx) && std::isfinite(my) && dx * dx + dy * dy >= reach2;
+      }
+      if (far) continue;
+    }
     F d2_min(INFINITY);
     for (int a = 0; a < g.agent_circles; ++a) {
       const F mx(ax[h] + g.agent_offsets[a] * ac[h]);

@@ -159,8 +159,8 @@ TEST_P(Dense, SelectTopKGreedyForced) {
   // boundary (about 32 logits share the largest value at V = 512), and
   // row 5 all equal (every logit ties).
   for (bool quant : {false, true})
-    for (int V : {1, 5, 16, 33, 512}) {
-      for (int top : {0, 1, 3, 8}) {
+    for (int V : {1, 5, 16, 33, 130, 512}) {
+      for (int top : {0, 1, 3, 8, 16, 40}) {
         const int n = 9;
         auto l = rnd(n * V, g, 4.0f);
         l[3 * V + V / 2] = l[3 * V];  // a tie

@@ -149,6 +149,55 @@ TEST(Risk, TabulatedVariantsMatchTheExactRisk) {
   }
 }
 
+// With the table, the SIMD kernels skip components beyond the table's reach
+// from a batch's ego circles: near/far mixes agree with the exact scalar risk,
+// an all-far mixture gives exactly 0 and leaves survival unchanged, and a NaN
+// weight still reaches the sum.
+TEST(Risk, FarComponentsAreSkippedExactly) {
+  const RiskGeometry exact = car_geometry(0.6f);
+  std::vector<float> table;
+  const RiskGeometry g = with_table(exact, 512, &table);
+  for (int n : testing::kSizes) {
+    TestRng rng(191 + n);
+    EgoPoses e(rng, n, 4.0f);
+    const float *ex = e.x.data(), *ey = e.y.data(), *ec = e.c.data(), *es = e.s.data();
+    // Components up to 40 m away: most far, some near.
+    Mixture m = random_mixture(rng, 24, 40.0f);
+    for (int h = 0; h < 4; ++h) m.x[h] = m.y[h] = 0.5f * h;
+    Buffer<float> p_ref(n), s_ref(n, 0, 0.8f);
+    scalar_kernels().mixture_risk(exact, ex, ey, ec, es, n, m.x.data(), m.y.data(), m.c.data(),
+                                  m.s.data(), m.w.data(), 24, p_ref.data(), s_ref.data());
+    Mixture far = m;
+    for (int h = 0; h < 24; ++h) far.x[h] = 30.0f + static_cast<float>(h);
+    for (const KernelTable* k : usable_kernels()) {
+      Buffer<float> p(n, 1), surv(n, 2, 0.8f);
+      k->mixture_risk(g, ex, ey, ec, es, n, m.x.data(), m.y.data(), m.c.data(), m.s.data(),
+                      m.w.data(), 24, p.data(), surv.data());
+      for (int i = 0; i < n; ++i) {
+        EXPECT_NEAR(p[i], p_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
+        EXPECT_NEAR(surv[i], s_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
+      }
+      Buffer<float> pf(n, 1), sf(n, 2, 0.8f);
+      k->mixture_risk(g, ex, ey, ec, es, n, far.x.data(), far.y.data(), far.c.data(), far.s.data(),
+                      far.w.data(), 24, pf.data(), sf.data());
+      for (int i = 0; i < n; ++i) {
+        EXPECT_EQ(pf[i], 0.0f) << k->isa << " n = " << n << " i = " << i;
+        EXPECT_EQ(sf[i], 0.8f) << k->isa << " n = " << n << " i = " << i;
+      }
+      // A NaN weight is not skipped: it reaches the sum (which the kernels
+      // then give as NaN or clamp to 1), it is not dropped as a far one.
+      Mixture bad = far;
+      bad.w[5] = NAN;
+      Buffer<float> pb(n, 1), sb(n, 2, 0.8f);
+      k->mixture_risk(g, ex, ey, ec, es, n, bad.x.data(), bad.y.data(), bad.c.data(), bad.s.data(),
+                      bad.w.data(), 24, pb.data(), sb.data());
+      for (int i = 0; i < n; ++i) {
+        EXPECT_TRUE(std::isnan(pb[i]) || pb[i] == 1.0f) << k->isa << " i = " << i << ": " << pb[i];
+      }
+    }
+  }
+}
+
 TEST(Risk, OneCircleEachIsTheDiskProbability) {
   RiskGeometry g;
   g.ego_circles = g.agent_circles = 1;
