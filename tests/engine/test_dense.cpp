@@ -261,25 +261,36 @@ TEST_P(Dense, EdgeEncodeAndDistance) {
 TEST_P(Dense, Nearest) {
   const DenseKernels& k = *GetParam();
   std::mt19937 g(6);
-  for (int n : {0, 1, 15, 16, 17, 200}) {
-    for (int cap : {1, 3, 8}) {
-      auto px = rnd(std::max(n, 1), g, 30.0f), py = rnd(std::max(n, 1), g, 30.0f);
-      if (n > 5) px[5] = px[2], py[5] = py[2];  // a tie
-      std::vector<float> dist(std::max(n, 1)), bd(cap);
-      std::vector<std::int32_t> bi(cap);
-      const float r2 = 400.0f;
-      const int cnt = k.nearest(px.data(), py.data(), n, 1.0f, 2.0f, r2, cap, dist.data(),
-                                bd.data(), bi.data());
-      std::vector<std::pair<float, int>> ref;
-      for (int i = 0; i < n; ++i) {
-        const float d = (px[i] - 1.0f) * (px[i] - 1.0f) + (py[i] - 2.0f) * (py[i] - 2.0f);
-        if (d <= r2) ref.push_back({d, i});
+  // Radii: some, all (more candidates than the ranked selection keeps: the
+  // fallback) and few points inside; quant: integer positions (many ties).
+  for (bool quant : {false, true})
+    for (float r2 : {400.0f, 1e9f, 9.0f})
+      for (int n : {0, 1, 15, 16, 17, 200, 1000}) {
+        for (int cap : {1, 3, 8, 16}) {
+          auto px = rnd(std::max(n, 1), g, 30.0f), py = rnd(std::max(n, 1), g, 30.0f);
+          if (quant) {
+            for (float& v : px) v = std::round(v * 0.2f);
+            for (float& v : py) v = std::round(v * 0.2f);
+          }
+          if (n > 5) px[5] = px[2], py[5] = py[2];  // a tie
+          std::vector<float> dist(std::max(n, 1)), bd(cap);
+          std::vector<std::int32_t> bi(cap);
+          const int cnt = k.nearest(px.data(), py.data(), n, 1.0f, 2.0f, r2, cap, dist.data(),
+                                    bd.data(), bi.data());
+          std::vector<std::pair<float, int>> ref;
+          for (int i = 0; i < n; ++i) {
+            const float d = (px[i] - 1.0f) * (px[i] - 1.0f) + (py[i] - 2.0f) * (py[i] - 2.0f);
+            if (d <= r2) ref.push_back({d, i});
+          }
+          std::stable_sort(ref.begin(), ref.end(),
+                           [](auto& a, auto& b) { return a.first < b.first; });
+          ASSERT_EQ(cnt, std::min<int>(cap, ref.size())) << n << " " << cap << " " << r2;
+          for (int c = 0; c < cnt; ++c) {
+            EXPECT_EQ(bi[c], ref[c].second) << n << " " << cap << " " << r2 << " " << quant;
+            EXPECT_FLOAT_EQ(bd[c], ref[c].first);
+          }
+        }
       }
-      std::stable_sort(ref.begin(), ref.end(), [](auto& a, auto& b) { return a.first < b.first; });
-      ASSERT_EQ(cnt, std::min<int>(cap, ref.size())) << n << " " << cap;
-      for (int c = 0; c < cnt; ++c) EXPECT_EQ(bi[c], ref[c].second);
-    }
-  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Isa, Dense, ::testing::ValuesIn(usable_dense_kernels()),
