@@ -77,8 +77,10 @@ struct Sampler::Impl {
   std::vector<Workspace> workers;  // one per concurrently running group
   std::atomic<std::uint64_t> busy{0};
 
-  // Call state set by prepare().
+  // Call state set by prepare() (prepare_shared() then prepare_plan()).
   bool prepared = false;
+  bool shared_ready = false;  // prepare_shared() succeeded, prepare_plan() may follow
+  Pose start;                 // the ego's last history pose (forced mode)
   int agents = 0;
   std::uint64_t seed = 0;
   std::uint32_t cycle = 0;
@@ -194,8 +196,14 @@ long Sampler::agent_tokens() const {
 }
 
 Status Sampler::prepare(const SamplerInput& in) {
+  if (Status s = prepare_shared(in); !s) return s;
+  return prepare_plan(in.ego_plan);
+}
+
+Status Sampler::prepare_shared(const SamplerInput& in) {
   Impl& m = *impl_;
   m.prepared = false;
+  m.shared_ready = false;
   if (!m.setup) return m.setup;
   const SamplerOptions& o = m.o;
   const ModelArch& a = m.model->arch();
@@ -241,24 +249,10 @@ Status Sampler::prepare(const SamplerInput& in) {
     }
   }
   const std::size_t last = static_cast<std::size_t>(h - 1) * A;
-  if (o.ego == EgoMode::kForced) {
-    if (in.ego_plan.size() != static_cast<std::size_t>(o.groups) * K) {
-      return Status::format(StatusCode::kInvalidInput,
-                            "sampler input ego_plan: %zu poses, forced mode needs groups x "
-                            "future_steps = %d",
-                            in.ego_plan.size(), o.groups * K);
-    }
-    for (std::size_t i = 0; i < in.ego_plan.size(); ++i) {
-      if (!finite_pose(in.ego_plan[i])) {
-        return Status::format(StatusCode::kInvalidInput,
-                              "sampler input ego_plan[%zu] is not finite", i);
-      }
-    }
-    if (!in.history_valid[last]) {
-      return Status(StatusCode::kInvalidInput,
-                    "sampler input: the ego (agent 0) must be valid at the last history step "
-                    "to be teacher-forced");
-    }
+  if (o.ego == EgoMode::kForced && !in.history_valid[last]) {
+    return Status(StatusCode::kInvalidInput,
+                  "sampler input: the ego (agent 0) must be valid at the last history step "
+                  "to be teacher-forced");
   }
   if (!in.uniforms.empty()) {
     const std::size_t need = static_cast<std::size_t>(o.groups) * o.rollouts * A * K;
@@ -307,14 +301,41 @@ Status Sampler::prepare(const SamplerInput& in) {
   }
   m.shared_flops += ws.flops;
 
-  // The ego's teacher-forced tokens: rolling matching of each group's plan
-  // from the ego's reconstructed pose (the same for all rollouts of a group).
+  m.start = in.history_poses[last];
+  m.shared_ready = true;
+  return Status::ok();
+}
+
+Status Sampler::prepare_plan(std::span<const Pose> ego_plan) {
+  Impl& m = *impl_;
+  m.prepared = false;
+  if (!m.setup) return m.setup;
+  if (!m.shared_ready) {
+    return Status(StatusCode::kInvalidInput,
+                  "sampler: prepare_plan() needs a successful prepare_shared() first");
+  }
+  const SamplerOptions& o = m.o;
+  const ModelArch& a = m.model->arch();
+  const int K = o.future_steps;
   if (o.ego == EgoMode::kForced) {
-    const Pose start = in.history_poses[last];
+    if (ego_plan.size() != static_cast<std::size_t>(o.groups) * K) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "sampler input ego_plan: %zu poses, forced mode needs groups x "
+                            "future_steps = %d",
+                            ego_plan.size(), o.groups * K);
+    }
+    for (std::size_t i = 0; i < ego_plan.size(); ++i) {
+      if (!finite_pose(ego_plan[i])) {
+        return Status::format(StatusCode::kInvalidInput,
+                              "sampler input ego_plan[%zu] is not finite", i);
+      }
+    }
+    // The ego's teacher-forced tokens: rolling matching of each group's plan
+    // from the ego's reconstructed pose (the same for all rollouts of a group).
     for (int g = 0; g < o.groups; ++g) {
-      Pose cur = start;
+      Pose cur = m.start;
       for (int s = 0; s < K; ++s) {
-        const int k = match_token(m.predictor.vocab(), cur, in.ego_plan[g * K + s]);
+        const int k = match_token(m.predictor.vocab(), cur, ego_plan[g * K + s]);
         m.forced[g * K + s] = k;
         cur = apply_token(m.predictor.vocab(), cur, k);
       }
@@ -324,7 +345,7 @@ Status Sampler::prepare(const SamplerInput& in) {
   SamplerOutput& out = m.out;
   out.groups = o.groups;
   out.rollouts = o.rollouts;
-  out.agents = A;
+  out.agents = m.agents;
   out.steps = K;
   out.vocab = a.vocab;
   out.tokens = m.tokens.data();

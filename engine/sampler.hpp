@@ -22,7 +22,9 @@
 //    a teacher-forced ego token outside the top-K set gets -infinity.
 //
 // Call sequence per planning cycle: prepare() (map keys/values, the shared
-// history pass, the ego's forced tokens), then run_group(g) for every group
+// history pass, the ego's forced tokens; or in two parts, prepare_shared()
+// for the first two, which need no ego plan, then prepare_plan() with the
+// ego plans), then run_group(g) for every group
 // (from any threads, each g once), or run_serial()/run_parallel(); then read
 // output(). Everything is sized in the constructor: no allocation afterwards
 // (run_parallel relies on oneTBB's task pools, which are reused).
@@ -122,6 +124,12 @@ class Sampler {
   bool bf16() const;        // whether the bf16 products are in use
 
   Status prepare(const SamplerInput& input);
+  // prepare() in two parts: everything but input.ego_plan (validation, map
+  // keys/values, history pass), then the plans' forced tokens. The planner
+  // runs the first while the MPPI samples roll out and are clustered.
+  // prepare_plan() fails unless the last prepare_shared() succeeded.
+  Status prepare_shared(const SamplerInput& input);
+  Status prepare_plan(std::span<const Pose> ego_plan);
   Status run_group(int group);
   Status run_serial();
   // Groups in parallel with tbb::parallel_for in the calling thread's arena.

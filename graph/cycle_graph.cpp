@@ -57,8 +57,13 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       for (auto& c : chunks_) make_edge(*c, *finish_);
       return;
     }
+    // The predictor's shared pass needs no samples: it runs beside the chunks.
+    encode_ =
+        std::make_unique<Node>(*graph_, [this](const continue_msg&) { (void)core_.encode(); });
+    make_edge(*start_, *encode_);
     cluster_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) { on_cluster(); });
     for (auto& c : chunks_) make_edge(*c, *cluster_);
+    make_edge(*encode_, *cluster_);
     for (int g = 0; g < ia->groups(); ++g) {
       predict_.push_back(std::make_unique<Node>(*graph_, [this, g](const continue_msg&) {
         if (!status_ || g >= core_.interaction()->active_groups()) return;
@@ -87,6 +92,7 @@ CycleGraph::~CycleGraph() {
     graph_->wait_for_all();
     finish_.reset();
     cluster_.reset();
+    encode_.reset();
     risk_.clear();
     predict_.clear();
     chunks_.clear();

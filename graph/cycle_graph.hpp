@@ -8,17 +8,17 @@
 // runs while the predictor still rolls out another):
 //
 //   start --> chunk 0..N-1 --> cluster --> predict g --> risk u --> finish
-//                                          (g = 0..G-1)  (u = 0..U-1)
+//        \--> encode -------/             (g = 0..G-1)  (u = 0..U-1)
 //
 // `start` broadcasts a continue message; continue_nodes fire once all their
-// predecessors have reported. chunk c runs MppiCore::run_chunk(c); cluster
-// runs k-means and the predictor's shared pass, choosing how many clusters
-// to predict within the time budget; predict g runs the predictor for
-// cluster g; risk u scores the samples of unit u against the rollouts of its
-// cluster (with one shared group, every unit follows predict 0); finish runs
-// MppiCore::finalize. The graph lives in a task_arena owned by the planner
-// with the configured number of threads, so the planner never changes
-// process-wide TBB settings.
+// predecessors have reported. chunk c runs MppiCore::run_chunk(c); encode
+// runs the predictor's shared pass (map keys/values, history), which needs
+// no samples, beside the chunks; cluster runs k-means and the ego's forced
+// tokens, choosing how many clusters to predict within the time budget; predict g runs the
+// predictor for cluster g; risk u scores the samples of unit u against the rollouts of its cluster
+// (with one shared group, every unit follows predict 0); finish runs MppiCore::finalize. The graph
+// lives in a task_arena owned by the planner with the configured number of threads, so the planner
+// never changes process-wide TBB settings.
 #pragma once
 
 #include <tbb/flow_graph.h>
@@ -69,7 +69,7 @@ class CycleGraph {
   std::unique_ptr<tbb::flow::graph> graph_;
   std::unique_ptr<tbb::flow::broadcast_node<tbb::flow::continue_msg>> start_;
   std::vector<std::unique_ptr<Node>> chunks_, predict_, risk_;
-  std::unique_ptr<Node> cluster_, finish_;
+  std::unique_ptr<Node> encode_, cluster_, finish_;
 
   Plan* plan_ = nullptr;
   Clock::time_point started_, chunks_done_, cluster_done_, finish_start_;

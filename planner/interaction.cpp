@@ -38,6 +38,7 @@ struct InteractionStage::Impl {
   std::unique_ptr<engine::Vocabulary> vocab;
   std::unique_ptr<engine::Sampler> sampler;
   Status sampler_status;
+  Status shared_status;  // of encode()
   KMeans kmeans;
   kernels::RiskGeometry geometry;
   std::vector<float> disk_table;  // see RiskOptions::tabulated
@@ -346,7 +347,23 @@ Status InteractionStage::prepare(const Scene& scene, const Point2& origin) {
   if (Status s = m.encode_map(scene, origin); !s) return s;
   if (Status s = m.select_agents(scene, origin); !s) return s;
   ++m.cycle;
+  m.shared_status = Status(StatusCode::kInternal, "interaction: encode() did not run this cycle");
   return Status::ok();
+}
+
+Status InteractionStage::encode() {
+  Impl& m = *impl_;
+  engine::SamplerInput in;
+  in.agents = m.agents;
+  const std::size_t h = static_cast<std::size_t>(kHistoryTokens) * m.agents;
+  in.history_tokens = {m.history_tokens.data(), h};
+  in.history_poses = {m.history_poses.data(), h};
+  in.history_valid = {m.history_valid.data(), h};
+  in.map = {m.segments.data(), static_cast<std::size_t>(m.segment_count)};
+  in.seed = m.opt.mppi.seed;
+  in.cycle = m.cycle;
+  m.shared_status = m.sampler->prepare_shared(in);
+  return m.shared_status;
 }
 
 Status InteractionStage::cluster(const SampleView& v, int active_clusters) {
@@ -402,17 +419,9 @@ Status InteractionStage::cluster(const SampleView& v, int active_clusters) {
       m.unit_grp[u] = 0;
     }
   }
-  engine::SamplerInput in;
-  in.agents = m.agents;
-  const std::size_t h = static_cast<std::size_t>(kHistoryTokens) * m.agents;
-  in.history_tokens = {m.history_tokens.data(), h};
-  in.history_poses = {m.history_poses.data(), h};
-  in.history_valid = {m.history_valid.data(), h};
-  in.map = {m.segments.data(), static_cast<std::size_t>(m.segment_count)};
-  in.ego_plan = {m.ego_plan.data(), m.ego_plan.size()};
-  in.seed = m.opt.mppi.seed;
-  in.cycle = m.cycle;
-  m.sampler_status = m.sampler->prepare(in);
+  m.sampler_status = m.shared_status
+                         ? m.sampler->prepare_plan({m.ego_plan.data(), m.ego_plan.size()})
+                         : m.shared_status;
   return m.sampler_status;
 }
 

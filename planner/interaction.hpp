@@ -2,9 +2,12 @@
 //
 //   prepare(scene)   serial: choose the agents, tokenise their histories and
 //                    the ego's, segment the map (ego-centred frame)
-//   cluster(samples) serial: k-means over the sampled controls, one ego plan
-//                    per cluster (its medoid's trajectory), the predictor's
+//   encode()         serial, may overlap the MPPI rollouts (reads only what
+//                    prepare() set): the predictor's map keys/values and
 //                    shared history pass
+//   cluster(samples) serial, after encode(): k-means over the sampled
+//                    controls, one ego plan per cluster (its medoid's
+//                    trajectory), the ego's forced tokens
 //   predict(g)       per cluster: B autoregressive rollouts of every agent,
 //                    the ego teacher-forced to the cluster's plan
 //   risk(u)          per unit of samples: per-step mixture weights from the
@@ -64,6 +67,7 @@ class InteractionStage {
                const kernels::KernelTable& kernels, int stride, int threads);
 
   Status prepare(const Scene& scene, const Point2& origin);
+  Status encode();
   // active_clusters <= the configured clusters (the time budget may lower it).
   Status cluster(const SampleView& samples, int active_clusters);
 

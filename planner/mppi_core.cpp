@@ -95,6 +95,10 @@ SampleView MppiCore::view() const {
           accel_.data(), steer_.data(), samples_,        steps_,        stride_};
 }
 
+Status MppiCore::encode() {
+  return interaction_->encode();
+}
+
 Status MppiCore::cluster(int active_clusters) {
   return interaction_->cluster(view(), active_clusters);
 }

@@ -41,6 +41,9 @@ class MppiCore {
 
   Status prepare(const Scene& scene);
   void run_chunk(int chunk);
+  // The predictor's shared pass (may run while the chunks roll out), then
+  // the clustering (after both).
+  Status encode();
   Status cluster(int active_clusters);
   void predict(int group) { interaction_->predict(group); }
   void risk(int unit) { interaction_->risk(unit, view(), risk_.data()); }

@@ -258,6 +258,34 @@ std::vector<float> greedy_logits(const Fixture& f, SamplerOptions o, const test:
                                                          out.vocab);
 }
 
+// prepare() in two parts, as the planner calls it: the same results; the
+// second part alone, or after a failed first, is refused.
+TEST(Sampler, PrepareInTwoPartsIsPrepare) {
+  Fixture f(test::small_arch());
+  SamplerOptions o = small_options();
+  o.record_logits = false;
+  const test::TestScene sc =
+      test::make_scene(f.vocab, 5, o.history_steps, o.future_steps, o.groups, 23);
+  const SamplerInput in = sc.input(11);
+  Sampler s(f.model, o);
+  EXPECT_EQ(s.prepare_plan(in.ego_plan).code(), StatusCode::kInvalidInput);
+  ASSERT_TRUE(s.prepare(in).is_ok());
+  ASSERT_TRUE(s.run_serial().is_ok());
+  const Snapshot whole = snapshot(s);
+  ASSERT_TRUE(s.prepare_shared(in).is_ok());
+  ASSERT_TRUE(s.prepare_plan(in.ego_plan).is_ok());
+  ASSERT_TRUE(s.run_serial().is_ok());
+  EXPECT_TRUE(same_bits(whole, snapshot(s)));
+  // A plan of the wrong size fails in the second part.
+  ASSERT_TRUE(s.prepare_shared(in).is_ok());
+  EXPECT_EQ(s.prepare_plan(in.ego_plan.subspan(1)).code(), StatusCode::kInvalidInput);
+  // A bad first part leaves the second refused.
+  SamplerInput bad = in;
+  bad.agents = 0;
+  EXPECT_FALSE(s.prepare_shared(bad).is_ok());
+  EXPECT_EQ(s.prepare_plan(in.ego_plan).code(), StatusCode::kInvalidInput);
+}
+
 TEST(Sampler, IsaVariantsAgree) {
   Fixture f(test::small_arch());
   const SamplerOptions o = small_options();

@@ -176,6 +176,7 @@ TEST(Interaction, MonteCarloAgreesWithTheAnalyticRisk) {
       p.x -= 10.0;
     }
     ASSERT_TRUE(core.prepare(road.scene).is_ok());
+    ASSERT_TRUE(core.encode().is_ok());
     for (int c = 0; c < core.chunk_count(); ++c) core.run_chunk(c);
     ASSERT_TRUE(core.cluster(2).is_ok());
     for (int g = 0; g < ia.groups(); ++g) core.predict(g);
