@@ -63,6 +63,35 @@ void linear_impl(const float* x, int ld_x, int n, int in, const float* w, const 
 void layer_norm_impl(const float* x, int ld_x, int n, int d, const float* g, const float* b,
                      float* y, int ld_y) {
   const float inv_d = 1.0f / static_cast<float>(d);
+#if defined(__AVX512F__)
+  if (d == 64) {
+    // The shipped width: a row in four registers, one pass over memory.
+    const __m512 g0 = _mm512_loadu_ps(g), g1 = _mm512_loadu_ps(g + 16),
+                 g2 = _mm512_loadu_ps(g + 32), g3 = _mm512_loadu_ps(g + 48);
+    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16),
+                 b2 = _mm512_loadu_ps(b + 32), b3 = _mm512_loadu_ps(b + 48);
+    for (int i = 0; i < n; ++i) {
+      const float* xi = x + static_cast<long>(i) * ld_x;
+      float* yi = y + static_cast<long>(i) * ld_y;
+      const __m512 x0 = _mm512_loadu_ps(xi), x1 = _mm512_loadu_ps(xi + 16),
+                   x2 = _mm512_loadu_ps(xi + 32), x3 = _mm512_loadu_ps(xi + 48);
+      const float mean =
+          _mm512_reduce_add_ps(_mm512_add_ps(_mm512_add_ps(x0, x1), _mm512_add_ps(x2, x3))) * inv_d;
+      const __m512 m = _mm512_set1_ps(mean);
+      const __m512 c0 = _mm512_sub_ps(x0, m), c1 = _mm512_sub_ps(x1, m), c2 = _mm512_sub_ps(x2, m),
+                   c3 = _mm512_sub_ps(x3, m);
+      const __m512 q = _mm512_add_ps(_mm512_fmadd_ps(c0, c0, _mm512_mul_ps(c1, c1)),
+                                     _mm512_fmadd_ps(c2, c2, _mm512_mul_ps(c3, c3)));
+      const float rs = 1.0f / std::sqrt(_mm512_reduce_add_ps(q) * inv_d + 1e-5f);
+      const __m512 r = _mm512_set1_ps(rs);
+      _mm512_storeu_ps(yi, _mm512_fmadd_ps(_mm512_mul_ps(c0, r), g0, b0));
+      _mm512_storeu_ps(yi + 16, _mm512_fmadd_ps(_mm512_mul_ps(c1, r), g1, b1));
+      _mm512_storeu_ps(yi + 32, _mm512_fmadd_ps(_mm512_mul_ps(c2, r), g2, b2));
+      _mm512_storeu_ps(yi + 48, _mm512_fmadd_ps(_mm512_mul_ps(c3, r), g3, b3));
+    }
+    return;
+  }
+#endif
   for (int i = 0; i < n; ++i) {
     const float* xi = x + static_cast<long>(i) * ld_x;
     float* yi = y + static_cast<long>(i) * ld_y;
@@ -165,6 +194,14 @@ void attention_rows(const AttentionArgs& a) {
         const __m128 sc4 = _mm_set1_ps(scale);
         for (int j = 0; j < m; ++j) {
           const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
+          // The value row is read after the softmax: fetch it now (its four
+          // cache lines otherwise stall the aggregation below).
+          const char* vj =
+              reinterpret_cast<const char*>(a.values + static_cast<long>(src[j]) * a.ld_kv);
+          _mm_prefetch(vj, _MM_HINT_T0);
+          _mm_prefetch(vj + 64, _MM_HINT_T0);
+          _mm_prefetch(vj + 128, _MM_HINT_T0);
+          _mm_prefetch(vj + 192, _MM_HINT_T0);
           const __m512 ej = _mm512_loadu_ps(e + j * 16);
           const __m512 p0 = _mm512_fmadd_ps(e0, ej, _mm512_mul_ps(q0, _mm512_loadu_ps(kj)));
           const __m512 p1 = _mm512_fmadd_ps(e1, ej, _mm512_mul_ps(q1, _mm512_loadu_ps(kj + 16)));
@@ -209,6 +246,35 @@ void attention_rows(const AttentionArgs& a) {
     }
 #if defined(__AVX512F__)
     if constexpr (DH == 16 && EH == 16) {
+      if (H == 4) {
+        // All four heads per source: eight independent accumulators (one
+        // chain of FMAs per head would wait on its own latency).
+        __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+        __m512 e0 = a0, e1 = a0, e2 = a0, e3 = a0;
+        for (int j = 0; j < m; ++j) {
+          const float* vj = a.values + static_cast<long>(src[j]) * a.ld_kv;
+          const __m512 ej = _mm512_loadu_ps(e + j * 16);
+          const __m512 p0 = _mm512_set1_ps(score[j]), p1 = _mm512_set1_ps(score[m + j]),
+                       p2 = _mm512_set1_ps(score[2 * m + j]), p3 = _mm512_set1_ps(score[3 * m + j]);
+          a0 = _mm512_fmadd_ps(p0, _mm512_loadu_ps(vj), a0);
+          a1 = _mm512_fmadd_ps(p1, _mm512_loadu_ps(vj + 16), a1);
+          a2 = _mm512_fmadd_ps(p2, _mm512_loadu_ps(vj + 32), a2);
+          a3 = _mm512_fmadd_ps(p3, _mm512_loadu_ps(vj + 48), a3);
+          e0 = _mm512_fmadd_ps(p0, ej, e0);
+          e1 = _mm512_fmadd_ps(p1, ej, e1);
+          e2 = _mm512_fmadd_ps(p2, ej, e2);
+          e3 = _mm512_fmadd_ps(p3, ej, e3);
+        }
+        _mm512_storeu_ps(agg, a0);
+        _mm512_storeu_ps(agg + 16, a1);
+        _mm512_storeu_ps(agg + 32, a2);
+        _mm512_storeu_ps(agg + 48, a3);
+        _mm512_storeu_ps(eb, e0);
+        _mm512_storeu_ps(eb + 16, e1);
+        _mm512_storeu_ps(eb + 32, e2);
+        _mm512_storeu_ps(eb + 48, e3);
+        continue;
+      }
       // Head-major, accumulating in registers.
       for (int h = 0; h < H; ++h) {
         __m512 acc = _mm512_setzero_ps(), eacc = _mm512_setzero_ps();
@@ -382,10 +448,100 @@ inline unsigned ge_mask(const float* v, int nb, float thr) {
   return mask;
 }
 
+#if defined(__AVX512F__)
+constexpr int kRankCap = 64;
+
+// Top-K (K <= 16) of l[0, V) among the values >= lower, by value descending
+// and index ascending, without branches on the data. The K-th largest of
+// the 16 residue-class maxima (lane r: the maximum of l[j], j = r mod 16)
+// bounds the top-K from below (K of those maxima are distinct elements at
+// least as large); the values >= max(bound, lower) are compressed, in index
+// order, into a candidate list and each one's place in the order is counted
+// against the others; places below K are scattered to val/idx. The same
+// result as an insertion sort. Returns the count kept (min(K, candidates)),
+// or -1 for the caller to fall back: a NaN in l, or more than kRankCap
+// candidates (many equal values).
+inline int ranked_topk16(const float* l, int V, int K, float lower, float* val, std::int32_t* idx) {
+  alignas(64) float cv[kRankCap];
+  alignas(64) std::int32_t ci[kRankCap];
+  const __m512 ninf = _mm512_set1_ps(-__builtin_inff());
+  const __m512i ones = _mm512_set1_epi32(1);
+  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  __m512 mx = ninf;
+  __mmask16 nan = 0;
+  for (int j = 0; j < V; j += 16) {
+    const int nb = V - j < 16 ? V - j : 16;
+    const __mmask16 valid = static_cast<__mmask16>(nb == 16 ? 0xffffu : (1u << nb) - 1u);
+    const __m512 x = _mm512_mask_loadu_ps(ninf, valid, l + j);
+    nan |= _mm512_cmp_ps_mask(x, x, _CMP_UNORD_Q);
+    mx = _mm512_max_ps(mx, x);
+  }
+  if (nan != 0) return -1;
+  // The K-th largest lane maximum: max{m_r : #{s : m_s >= m_r} >= K}.
+  alignas(64) float m[16];
+  _mm512_store_ps(m, mx);
+  __m512i cnt = _mm512_setzero_si512();
+  for (int r = 0; r < 16; ++r) {
+    cnt = _mm512_mask_add_epi32(cnt, _mm512_cmp_ps_mask(_mm512_set1_ps(m[r]), mx, _CMP_GE_OQ), cnt,
+                                ones);
+  }
+  const __mmask16 enough = _mm512_cmp_epi32_mask(cnt, _mm512_set1_epi32(K), _MM_CMPINT_NLT);
+  float floor_v = _mm512_mask_reduce_max_ps(enough, mx);
+  if (lower > floor_v) floor_v = lower;
+  const __m512 fv = _mm512_set1_ps(floor_v);
+  int c = 0;
+  for (int j = 0; j < V; j += 16) {
+    const int nb = V - j < 16 ? V - j : 16;
+    const __mmask16 valid = static_cast<__mmask16>(nb == 16 ? 0xffffu : (1u << nb) - 1u);
+    const __m512 x = _mm512_maskz_loadu_ps(valid, l + j);
+    const __mmask16 k = valid & _mm512_cmp_ps_mask(x, fv, _CMP_GE_OQ);
+    const int add = __builtin_popcount(k);
+    if (c + add > kRankCap) return -1;
+    _mm512_mask_compressstoreu_ps(cv + c, k, x);
+    _mm512_mask_compressstoreu_epi32(ci + c, k, _mm512_add_epi32(lane, _mm512_set1_epi32(j)));
+    c += add;
+  }
+  // Place of candidate p: #{q : v_q > v_p or (v_q == v_p and q < p)}
+  // (candidates are in increasing index), a permutation of 0..c-1.
+  for (int r0 = 0; r0 < c; r0 += 16) {
+    const int nr = c - r0 < 16 ? c - r0 : 16;
+    const __mmask16 valid = static_cast<__mmask16>(nr == 16 ? 0xffffu : (1u << nr) - 1u);
+    const __m512 vr = _mm512_maskz_loadu_ps(valid, cv + r0);
+    const __m512i pos = _mm512_add_epi32(lane, _mm512_set1_epi32(r0));
+    __m512i place = _mm512_setzero_si512();
+    for (int q = 0; q < c; ++q) {
+      const __m512 vq = _mm512_set1_ps(cv[q]);
+      const __mmask16 before = _mm512_cmp_ps_mask(vq, vr, _CMP_GT_OQ) |
+                               (_mm512_cmp_ps_mask(vq, vr, _CMP_EQ_OQ) &
+                                _mm512_cmp_epi32_mask(_mm512_set1_epi32(q), pos, _MM_CMPINT_LT));
+      place = _mm512_mask_add_epi32(place, before, place, ones);
+    }
+    const __mmask16 keep =
+        valid & _mm512_cmp_epi32_mask(place, _mm512_set1_epi32(K), _MM_CMPINT_LT);
+    _mm512_mask_i32scatter_ps(val, keep, place, vr, 4);
+    _mm512_mask_i32scatter_epi32(idx, keep, place, _mm512_maskz_loadu_epi32(valid, ci + r0), 4);
+  }
+  return c < K ? c : K;
+}
+#endif
+
 int nearest_impl(const float* px, const float* py, int n, float x, float y, float r2, int cap,
                  float* dist, float* best_d, std::int32_t* best_i) {
   if (cap <= 0) return 0;
   squared_distance_impl(px, py, n, x, y, dist);
+#if defined(__AVX512F__)
+  // The cap largest negated distances >= -r2 are the cap nearest within the
+  // radius (ties: lower index).
+  if (cap <= 16 && n >= 16) {
+    for (int i = 0; i < n; ++i) dist[i] = -dist[i];
+    const int c = ranked_topk16(dist, n, cap, -r2, best_d, best_i);
+    for (int i = 0; i < n; ++i) dist[i] = -dist[i];
+    if (c >= 0) {
+      for (int k = 0; k < c; ++k) best_d[k] = -best_d[k];
+      return c;
+    }
+  }
+#endif
   int cnt = 0;
   for (int b0 = 0; b0 < n; b0 += 16) {
     const int nb = n - b0 < 16 ? n - b0 : 16;
@@ -427,80 +583,6 @@ inline float block_max(const float* v, int n) {
   return Eigen::Map<const Eigen::ArrayXf>(v, n).maxCoeff();
 }
 
-#if defined(__AVX512F__)
-// Top-K without branches on the data, for the common case: the K-th
-// largest block maximum (with multiplicity) bounds the top-K logits from
-// below (every top-K logit lies in a block whose maximum is at least it),
-// the logits >= that bound are compressed into a candidate list (at most
-// kCap; usually little more than K) in increasing index order, and each
-// candidate's position in the order (value desc, index asc) is counted
-// against all others; those below K are scattered to val/idx. The same
-// result as the insertion below. Returns false (caller falls back) for NaN
-// block maxima or more than kCap candidates. cv/ci: kCap floats each.
-constexpr int kRankCap = 64;
-inline bool topk_ranked(const float* l, int V, int K, const float* bmax, int nblk, float* val,
-                        std::int32_t* idx, float* cv, float* ci) {
-  constexpr int kBlock = 16;
-  const __m512i ones = _mm512_set1_epi32(1);
-  // floor = max{b_i : #{j : b_j >= b_i} >= K}: the K-th largest maximum.
-  float floor_v = -__builtin_inff();
-  if (nblk >= K) {
-    __m512 fl = _mm512_set1_ps(-__builtin_inff());
-    for (int i0 = 0; i0 < nblk; i0 += 16) {
-      const int ni = nblk - i0 < 16 ? nblk - i0 : 16;
-      const __mmask16 valid = static_cast<__mmask16>(ni == 16 ? 0xffffu : (1u << ni) - 1u);
-      const __m512 bi = _mm512_maskz_loadu_ps(valid, bmax + i0);
-      if (_mm512_mask_cmp_ps_mask(valid, bi, bi, _CMP_UNORD_Q) != 0) return false;
-      __m512i cnt = _mm512_setzero_si512();
-      for (int j = 0; j < nblk; ++j) {
-        const __mmask16 ge = _mm512_cmp_ps_mask(_mm512_set1_ps(bmax[j]), bi, _CMP_GE_OQ);
-        cnt = _mm512_mask_add_epi32(cnt, ge, cnt, ones);
-      }
-      const __mmask16 enough =
-          valid & _mm512_cmp_epi32_mask(cnt, _mm512_set1_epi32(K), _MM_CMPINT_NLT);
-      fl = _mm512_mask_max_ps(fl, enough, fl, bi);
-    }
-    floor_v = _mm512_reduce_max_ps(fl);
-  }
-  // Candidates, in increasing index order.
-  const __m512 fv = _mm512_set1_ps(floor_v);
-  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-  int c = 0;
-  for (int b = 0; b < nblk; ++b) {
-    if (!(bmax[b] >= floor_v)) continue;
-    const int b0 = b * kBlock;
-    const int nb = V - b0 < kBlock ? V - b0 : kBlock;
-    const __mmask16 valid = static_cast<__mmask16>(nb == 16 ? 0xffffu : (1u << nb) - 1u);
-    const __m512 x = _mm512_maskz_loadu_ps(valid, l + b0);
-    const __mmask16 m = valid & _mm512_cmp_ps_mask(x, fv, _CMP_GE_OQ);
-    const int add = __builtin_popcount(m);
-    if (c + add > kRankCap) return false;
-    _mm512_mask_compressstoreu_ps(cv + c, m, x);
-    _mm512_mask_compressstoreu_epi32(ci + c, m, _mm512_add_epi32(lane, _mm512_set1_epi32(b0)));
-    c += add;
-  }
-  // rank_c = #{d : v_d > v_c or (v_d == v_c and d < c)}: ranks are 0..c-1.
-  for (int r0 = 0; r0 < c; r0 += 16) {
-    const int nr = c - r0 < 16 ? c - r0 : 16;
-    const __mmask16 valid = static_cast<__mmask16>(nr == 16 ? 0xffffu : (1u << nr) - 1u);
-    const __m512 vr = _mm512_maskz_loadu_ps(valid, cv + r0);
-    const __m512i pos = _mm512_add_epi32(lane, _mm512_set1_epi32(r0));
-    __m512i rank = _mm512_setzero_si512();
-    for (int d = 0; d < c; ++d) {
-      const __m512 vd = _mm512_set1_ps(cv[d]);
-      const __mmask16 gt = _mm512_cmp_ps_mask(vd, vr, _CMP_GT_OQ);
-      const __mmask16 eq = _mm512_cmp_ps_mask(vd, vr, _CMP_EQ_OQ) &
-                           _mm512_cmp_epi32_mask(_mm512_set1_epi32(d), pos, _MM_CMPINT_LT);
-      rank = _mm512_mask_add_epi32(rank, gt | eq, rank, ones);
-    }
-    const __mmask16 keep = valid & _mm512_cmp_epi32_mask(rank, _mm512_set1_epi32(K), _MM_CMPINT_LT);
-    _mm512_mask_i32scatter_ps(val, keep, rank, vr, 4);
-    _mm512_mask_i32scatter_epi32(idx, keep, rank, _mm512_maskz_loadu_epi32(valid, ci + r0), 4);
-  }
-  return c >= K;
-}
-#endif
-
 void select_impl(const SelectArgs& a) {
   constexpr int kBlock = 16;
   const int V = a.vocab;
@@ -539,62 +621,61 @@ void select_impl(const SelectArgs& a) {
       }
       ll = (l[token] - mx) * a.inv_temperature - std::log(z);
     } else {
-      // Running top-K, sorted descending; a strict comparison keeps the
-      // lower index first among equal logits. Whole blocks below the current
-      // K-th value are skipped with one vectorised maximum.
-      // Block maxima (vectorised), then the K blocks with the largest
-      // maxima (ties: lower block): every top-K logit lies in one of them
-      // (a logit in another block is preceded by the K blocks' maxima).
-      // The exact top-K is then taken over those blocks only.
-      const int nblk = (V + kBlock - 1) / kBlock;
-      float* bmax = val + 2 * K;     // [nblk]
-      float* bval = bmax + nblk;     // [K]
-      std::int32_t* bidx = idx + K;  // [K]
-      for (int b = 0; b < nblk; ++b) {
-        const int nb = V - b * kBlock < kBlock ? V - b * kBlock : kBlock;
-        bmax[b] = nb == kBlock ? block_max16(l + b * kBlock) : block_max(l + b * kBlock, nb);
-      }
-      // Insertion into a list sorted by (value desc, index asc).
-      auto insert = [](int cnt, int cap, float v, std::int32_t k, float* vals, std::int32_t* ids) {
-        if (cnt == cap && !(v > vals[cap - 1] || (v == vals[cap - 1] && k < ids[cap - 1])))
-          return cnt;
-        int p = cnt < cap ? cnt++ : cap - 1;
-        while (p > 0 && (v > vals[p - 1] || (v == vals[p - 1] && k < ids[p - 1]))) {
-          vals[p] = vals[p - 1];
-          ids[p] = ids[p - 1];
-          --p;
-        }
-        vals[p] = v;
-        ids[p] = k;
-        return cnt;
-      };
+      // The top-K sorted by (logit desc, index asc). With AVX-512 and K <= 16
+      // by ranking (ranked_topk16). Otherwise (or when that declines):
+      // block maxima (vectorised), then the K blocks with the largest maxima
+      // (ties: lower block): every top-K logit lies in one of them (a logit
+      // in another block is preceded by the K blocks' maxima); the exact
+      // top-K is then taken over those blocks only, by insertion (a strict
+      // comparison keeps the lower index first among equal logits).
+      bool ranked = false;
 #if defined(__AVX512F__)
-      if (V >= 128 && topk_ranked(l, V, K, bmax, nblk, val, idx, bval + K, bval + K + kRankCap)) {
-        goto chosen;
-      }
+      ranked = K <= 16 && ranked_topk16(l, V, K, -__builtin_inff(), val, idx) == K;
 #endif
-      {
-        const int kb = K < nblk ? K : nblk;
-        int nbl = 0;
-        for (int b = 0; b < nblk; ++b) nbl = insert(nbl, kb, bmax[b], b, bval, bidx);
-        // The K block maxima are K logits >= bval[kb - 1], so no top-K logit
-        // is below it: a vectorised comparison leaves few candidates per block.
-        const float floor_v = nbl == K ? bval[K - 1] : -__builtin_inff();
-        int cnt = 0;
-        for (int c = 0; c < nbl; ++c) {
-          const int b0 = bidx[c] * kBlock;
-          const int nb = V - b0 < kBlock ? V - b0 : kBlock;
-          unsigned mask = ge_mask(l + b0, nb, floor_v);
-          while (mask != 0) {
-            const int k = __builtin_ctz(mask);
-            mask &= mask - 1;
-            cnt = insert(cnt, K, l[b0 + k], b0 + k, val, idx);
+      if (!ranked) {
+        const int nblk = (V + kBlock - 1) / kBlock;
+        float* bmax = val + 2 * K;     // [nblk]
+        float* bval = bmax + nblk;     // [K]
+        std::int32_t* bidx = idx + K;  // [K]
+        for (int b = 0; b < nblk; ++b) {
+          const int nb = V - b * kBlock < kBlock ? V - b * kBlock : kBlock;
+          bmax[b] = nb == kBlock ? block_max16(l + b * kBlock) : block_max(l + b * kBlock, nb);
+        }
+        // Insertion into a list sorted by (value desc, index asc).
+        auto insert = [](int cnt, int cap, float v, std::int32_t k, float* vals,
+                         std::int32_t* ids) {
+          if (cnt == cap && !(v > vals[cap - 1] || (v == vals[cap - 1] && k < ids[cap - 1])))
+            return cnt;
+          int p = cnt < cap ? cnt++ : cap - 1;
+          while (p > 0 && (v > vals[p - 1] || (v == vals[p - 1] && k < ids[p - 1]))) {
+            vals[p] = vals[p - 1];
+            ids[p] = ids[p - 1];
+            --p;
+          }
+          vals[p] = v;
+          ids[p] = k;
+          return cnt;
+        };
+        {
+          const int kb = K < nblk ? K : nblk;
+          int nbl = 0;
+          for (int b = 0; b < nblk; ++b) nbl = insert(nbl, kb, bmax[b], b, bval, bidx);
+          // The K block maxima are K logits >= bval[kb - 1], so no top-K logit
+          // is below it: a vectorised comparison leaves few candidates per block.
+          const float floor_v = nbl == K ? bval[K - 1] : -__builtin_inff();
+          int cnt = 0;
+          for (int c = 0; c < nbl; ++c) {
+            const int b0 = bidx[c] * kBlock;
+            const int nb = V - b0 < kBlock ? V - b0 : kBlock;
+            unsigned mask = ge_mask(l + b0, nb, floor_v);
+            while (mask != 0) {
+              const int k = __builtin_ctz(mask);
+              mask &= mask - 1;
+              cnt = insert(cnt, K, l[b0 + k], b0 + k, val, idx);
+            }
           }
         }
       }
-#if defined(__AVX512F__)
-    chosen:
-#endif
       const float mx = val[0];
       token = idx[0];
       float* wk = val + K;

@@ -89,7 +89,15 @@ def run_point(exe, p, cycles, warmup, extra=()):
     # cycle cannot reach (only the dense products run bf16).
     gemm_bf = float(j.get("gemm_bf16_gflops_per_s_one_core", 0.0)) if j.get("bf16_active") else 0.0
     floor_bf = 1e3 * flops / (gemm_bf * 1e9 * p["threads"]) if gemm_bf > 0 else None
+    # ... and at the bf16 rate the threads reach together (measured by the
+    # bench, not threads x one core; equal for one thread).
+    gemm_bf_all = (float(j.get("gemm_bf16_gflops_per_s_all_threads", 0.0))
+                   if j.get("bf16_active") else 0.0)
+    floor_bf_all = 1e3 * flops / (gemm_bf_all * 1e9) if gemm_bf_all > 0 else None
     return {
+        "gemm_bf16_gflops_per_s_all_threads": gemm_bf_all or None,
+        "floor_bf16_all_threads_ms": floor_bf_all,
+        "median_over_floor_bf16_all_threads": j["median_ms"] / floor_bf_all if floor_bf_all else None,
         "bf16_active": bool(j.get("bf16_active")),
         "gemm_bf16_gflops_per_s_one_core": gemm_bf or None,
         "floor_bf16_ms": floor_bf,
@@ -145,7 +153,10 @@ def plot(result, path):
                       "= predictor_flops / (float32 gemm rate x threads)")
         if all(q.get("floor_bf16_ms") for q in pts):
             ax.plot(xs, [q["floor_bf16_ms"] for q in pts], "d:", color="C1",
-                    label="the same at the bf16 product rate")
+                    label="the same at the bf16 product rate (x threads)")
+        if all(q.get("floor_bf16_all_threads_ms") for q in pts) and s == "threads":
+            ax.plot(xs, [q["floor_bf16_all_threads_ms"] for q in pts], "x-.", color="C2",
+                    label="the same at the bf16 rate of all threads at once")
         fit = result["sweeps"][s].get("fit")
         title = "%s (others: %s)" % (SWEEPS[s]["label"], ", ".join(
             "%s %s" % (k, v) for k, v in result["base"].items() if k not in pts[0]["varied"]))
