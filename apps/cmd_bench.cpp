@@ -93,7 +93,9 @@ double gemm_gflops(const char** isa, bool bf16 = false, int threads = 1) {
     std::vector<float> x, w, y;
     std::vector<std::uint16_t> wp;
   };
-  std::vector<Job> jobs(static_cast<std::size_t>(std::max(threads, 1)));
+  // More threads than cores would only time-share them.
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<Job> jobs(static_cast<std::size_t>(std::clamp(threads, 1, cores)));
   for (Job& jb : jobs) {
     jb.x.resize(static_cast<std::size_t>(n) * in);
     jb.w.resize(static_cast<std::size_t>(out) * in);
@@ -209,7 +211,7 @@ int bench(const Args& args) {
     std::cerr << "aimppi bench: " << planner.setup_status().message() << "\n";
     return 1;
   }
-  std::vector<double> ms, stage[6], flops, risk_flops, chosen_tracking, chosen_risk,
+  std::vector<double> ms, stage[7], flops, risk_flops, chosen_tracking, chosen_risk,
       largest_cluster;
   ms.reserve(cycles);
   const bool products = opt.method != Method::kTrackingOnly;
@@ -226,9 +228,9 @@ int bench(const Args& args) {
     if (c >= warmup) {
       ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       const auto& t = plan.diagnostics.times;
-      const double v[6] = {t.prepare_ms, t.rollout_ms, t.cluster_ms,
-                           t.predict_ms, t.risk_ms,    t.update_ms};
-      for (int i = 0; i < 6; ++i) stage[i].push_back(v[i]);
+      const double v[7] = {t.prepare_ms, t.rollout_ms, t.cluster_ms, t.predict_ms,
+                           t.risk_ms,    t.update_ms,  t.encode_ms};
+      for (int i = 0; i < 7; ++i) stage[i].push_back(v[i]);
       flops.push_back(plan.diagnostics.counted_flops);
       risk_flops.push_back(plan.diagnostics.counted_risk_flops);
       // The chosen plan's cost (for comparing plan quality with another
@@ -263,7 +265,7 @@ int bench(const Args& args) {
   const double median = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
   const double steps = static_cast<double>(opt.mppi.samples) * opt.mppi.steps;
   const double rate = steps / (median * 1e-3);
-  const char* names[6] = {"prepare", "rollout", "cluster", "predict", "risk", "update"};
+  const char* names[7] = {"prepare", "rollout", "cluster", "predict", "risk", "update", "encode"};
   const double flop = quantile(flops, 0.5);
   const double predict_ms = quantile(stage[3], 0.5);
 
@@ -293,7 +295,7 @@ int bench(const Args& args) {
   } else {
     nlohmann::json st;
     t << "  stage medians [ms]:";
-    for (int i = 0; i < 6; ++i) {
+    for (int i = 0; i < 7; ++i) {
       st[names[i]] = quantile(stage[i], 0.5);
       t << " " << names[i] << " " << quantile(stage[i], 0.5);
     }

@@ -452,7 +452,7 @@ inline unsigned ge_mask(const float* v, int nb, float thr) {
 constexpr int kRankCap = 64;
 
 // Top-K (K <= 16) of l[0, V) among the values >= lower, by value descending
-// and index ascending, without branches on the data. The K-th largest of
+// and index ascending, with no data-dependent branch in the ranking. The K-th largest of
 // the 16 residue-class maxima (lane r: the maximum of l[j], j = r mod 16)
 // bounds the top-K from below (K of those maxima are distinct elements at
 // least as large); the values >= max(bound, lower) are compressed, in index
@@ -487,7 +487,7 @@ inline int ranked_topk16(const float* l, int V, int K, float lower, float* val, 
   }
   const __mmask16 enough = _mm512_cmp_epi32_mask(cnt, _mm512_set1_epi32(K), _MM_CMPINT_NLT);
   float floor_v = _mm512_mask_reduce_max_ps(enough, mx);
-  if (lower > floor_v) floor_v = lower;
+  if (!(lower <= floor_v)) floor_v = lower;  // a NaN lower bound selects nothing
   const __m512 fv = _mm512_set1_ps(floor_v);
   int c = 0;
   for (int j = 0; j < V; j += 16) {

@@ -136,7 +136,8 @@ class Sampler {
   Status run_parallel();
 
   const SamplerOutput& output() const;
-  // FLOPs counted since prepare(): map encoding, history pass, finished groups.
+  // FLOPs counted since prepare() / prepare_shared(): map encoding, history
+  // pass, finished groups.
   double counted_flops() const;
   // agents x rollouts x steps of the prepared call (ego included).
   long agent_tokens() const;

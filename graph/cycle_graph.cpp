@@ -49,8 +49,11 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       if (status_) core_.finalize(*plan_);
     });
     for (int c = 0; c < core_.chunk_count(); ++c) {
-      chunks_.push_back(
-          std::make_unique<Node>(*graph_, [this, c](const continue_msg&) { core_.run_chunk(c); }));
+      chunks_.push_back(std::make_unique<Node>(*graph_, [this, c](const continue_msg&) {
+        const auto a = Clock::now();
+        core_.run_chunk(c);
+        chunk_span_.record(a, Clock::now());
+      }));
       make_edge(*start_, *chunks_.back());
     }
     if (ia == nullptr) {
@@ -58,8 +61,11 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       return;
     }
     // The predictor's shared pass needs no samples: it runs beside the chunks.
-    encode_ =
-        std::make_unique<Node>(*graph_, [this](const continue_msg&) { (void)core_.encode(); });
+    encode_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) {
+      const auto a = Clock::now();
+      (void)core_.encode();  // its status reaches the cycle through cluster()
+      encode_span_.record(a, Clock::now());
+    });
     make_edge(*start_, *encode_);
     cluster_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) { on_cluster(); });
     for (auto& c : chunks_) make_edge(*c, *cluster_);
@@ -129,6 +135,8 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
   started_ = started;
   status_ = Status::ok();
   degraded_ = false;
+  chunk_span_.reset();
+  encode_span_.reset();
   predict_span_.reset();
   risk_span_.reset();
   const auto t0 = Clock::now();
@@ -143,7 +151,8 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
   if (ia == nullptr) {
     t.rollout_ms = ms_between(t0, finish_start_);
   } else {
-    t.rollout_ms = ms_between(t0, chunks_done_);
+    t.rollout_ms = chunk_span_.ms();
+    t.encode_ms = encode_span_.ms();
     t.cluster_ms = ms_between(chunks_done_, cluster_done_);
     t.predict_ms = predict_span_.ms();
     t.risk_ms = risk_span_.ms();

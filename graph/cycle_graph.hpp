@@ -75,7 +75,7 @@ class CycleGraph {
   Clock::time_point started_, chunks_done_, cluster_done_, finish_start_;
   Status status_;
   bool degraded_ = false;
-  Span predict_span_, risk_span_;
+  Span chunk_span_, encode_span_, predict_span_, risk_span_;
   // Per-cluster costs of the previous cycles (ms of one thread), for the budget.
   double predict_per_group_ms_ = 0.0, risk_per_unit_ms_ = 0.0, update_ms_ = 0.0;
 };

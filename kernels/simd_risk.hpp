@@ -1,6 +1,8 @@
 // SIMD mixture_risk, lanes over ego poses (the samples of one cluster at one
 // step). Each mixture component is broadcast; a component far from every
-// lane (beyond the disk kernel's window) costs only the distance test.
+// lane (beyond the disk kernel's window) costs only the distance test, and
+// with the disk table one beyond the table's reach from the box around the
+// batch's ego circles is skipped (it would add exactly 0).
 #pragma once
 
 #include <cmath>
@@ -48,8 +50,8 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
   // With the table, a component whose agent circles are all beyond the
   // table's reach from the box around this batch's ego circle centres adds
   // exactly 0 (the table's tail) to every lane: it is skipped. The reach
-  // carries a margin for rounding; NaN poses or weights disable the skip so
-  // that they propagate as without it.
+  // carries a margin for rounding; a non-finite pose or weight disables the
+  // skip so that it propagates as without it.
   bool skip_far = g.table != nullptr;
   float bx0 = 0, bx1 = 0, by0 = 0, by1 = 0, reach2 = 0;
   if (skip_far) {
@@ -60,8 +62,8 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
       ny = xsimd::min(ny, cy[e]);
       xy = xsimd::max(xy, cy[e]);
     }
-    skip_far =
-        !xsimd::any(xsimd::isnan(x) || xsimd::isnan(y) || xsimd::isnan(c) || xsimd::isnan(s));
+    skip_far = xsimd::all(xsimd::isfinite(x) && xsimd::isfinite(y) && xsimd::isfinite(c) &&
+                          xsimd::isfinite(s));
     bx0 = reduce_min<A>(nx, INFINITY);
     bx1 = reduce_max<A>(xx, -INFINITY);
     by0 = reduce_min<A>(ny, INFINITY);

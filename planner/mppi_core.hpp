@@ -5,8 +5,10 @@
 //                    fix the ego-centred frame.
 //   run_chunk(c)     parallel over chunks of samples: Philox noise, perturb
 //                    the warm start, clamp, roll out, path-tracking cost.
-//   cluster()        serial, interaction-aware methods: k-means and the
-//                    predictor's shared pass (InteractionStage)
+//   encode()         interaction-aware methods, may run beside the chunks:
+//                    the predictor's shared pass (InteractionStage)
+//   cluster()        serial, after the chunks and encode(): k-means, the ego
+//                    plans and their forced tokens
 //   predict(g)/risk(u) per cluster: rollouts of the predictor, risk costs
 //   finalize(plan)   serial: importance weights, weighted update, the plan's
 //                    trajectory and cost breakdown, shifted warm start.

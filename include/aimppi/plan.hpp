@@ -27,7 +27,8 @@ struct CostBreakdown {
 struct StageTimes {
   double prepare_ms = 0.0;  // scene checks, route, agent and map encoding
   double rollout_ms = 0.0;  // perturb, rollout and tracking cost of all samples
-  double cluster_ms = 0.0;  // k-means and the predictor's shared history pass
+  double encode_ms = 0.0;   // the predictor's shared pass (map, history), beside the rollout
+  double cluster_ms = 0.0;  // k-means, the ego plans and their forced tokens
   double predict_ms = 0.0;  // predictor rollouts of every cluster
   double risk_ms = 0.0;     // mixture weights and collision risk
   double update_ms = 0.0;   // weights, weighted sum, shift, plan trajectory

@@ -17,7 +17,9 @@ had to brake for the ego drops well below 9 m/s).
 1..N (default 9), against a car that cannot stop (c = 0, 2 m/s^2) and one that
 yields (c = 1, default braking). Prints per run the time the car crosses the
 ego's route, the ego's lowest speed within 0.5 s of it (a stop: below 0.1
-m/s), whether the ego turned first, and totals.
+m/s), whether the ego turned first (cleared the turn before the car crossed;
+the behaviour test also asks the car below 3 m/s and the ego above 1 m/s
+then), and totals.
 """
 import argparse
 import itertools
@@ -120,7 +122,8 @@ def waiting_grid(a):
             y_conf = route[k, 1]
             car = z["agents"][:, 0]
             kc = int(np.argmin(np.abs(car[:, 1] - y_conf)))
-            near = z["ego"][max(kc - 5, 0):kc + 6, 3].min()
+            w = int(round(0.5 / meta["dt"]))  # steps in 0.5 s
+            near = z["ego"][max(kc - w, 0):kc + w + 1, 3].min()
             tt = m["task_time"]
             first = tt is not None and tt < kc * meta["dt"]
             stopped = near < 0.1

@@ -21,7 +21,11 @@ and the counted-FLOP floor = predictor_flops / (gemm rate x threads): the
 time the predictor's counted matrix work alone would take at the measured
 product rate on every thread. Only the predictor's FLOPs are counted (not
 the rollout, k-means, risk or update work), so the floor is a lower bound
-of the cycle, not a model of it.
+of the cycle, not a model of it. With bf16 products the same FLOPs are
+also put at the bf16 kernel's one-core rate x threads (floor_bf16_ms) and
+at its rate measured on all threads at once (floor_bf16_all_threads_ms,
+drawn in the threads panel), which on a shared host can be below
+threads x one core.
 
 It writes scaling.png (one panel per sweep: measured median, p99 and the
 floor against the swept variable) and scaling.json (every point's numbers,

@@ -47,8 +47,8 @@ class PlotScalingQuick(unittest.TestCase):
                     else:
                         self.assertIsNone(p["floor_bf16_ms"])
                     self.assertEqual(set(p["stage_median_ms"]),
-                                     {"prepare", "rollout", "cluster", "predict", "risk",
-                                      "update"})
+                                     {"prepare", "rollout", "encode", "cluster", "predict",
+                                      "risk", "update"})
             # the swept variable is the one that moved, and the bench applied it
             pts = r["sweeps"]["samples"]["points"]
             self.assertEqual([p["x"] for p in pts], [p["samples"] for p in pts])

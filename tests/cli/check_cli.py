@@ -56,9 +56,10 @@ class Cli(unittest.TestCase):
         j = json.loads(r.stdout)
         self.assertEqual(j["workload"], "W-ref")
         self.assertEqual(j["samples"], 1024)
-        for key in ("median_ms", "p99_ms", "predictor_flops", "gemm_gflops_per_s_one_core"):
+        for key in ("median_ms", "p99_ms", "predictor_flops", "gemm_gflops_per_s_one_core",
+                    "gemm_gflops_per_s_all_threads", "floor_all_threads_ms"):
             self.assertGreater(j[key], 0.0)
-        for stage in ("rollout", "cluster", "predict", "risk", "update"):
+        for stage in ("rollout", "encode", "cluster", "predict", "risk", "update"):
             self.assertIn(stage, j["stage_median_ms"])
 
     def test_scenario_with_each_method(self):

@@ -83,7 +83,8 @@ TEST_P(Dense, LayerNormAndGate) {
 TEST_P(Dense, AttentionMatchesDirectFormula) {
   const DenseKernels& k = *GetParam();
   std::mt19937 g(3);
-  for (auto [H, dh, eh] : {std::tuple{4, 16, 16}, std::tuple{2, 8, 5}, std::tuple{1, 3, 16}}) {
+  for (auto [H, dh, eh] :
+       {std::tuple{4, 16, 16}, std::tuple{2, 16, 16}, std::tuple{2, 8, 5}, std::tuple{1, 3, 16}}) {
     const int d = H * dh, n = 23, S = 40, maxs = 7, ld_kv = d + 2;
     const auto q = rnd(n * d, g), keys = rnd(S * ld_kv, g), vals = rnd(S * ld_kv, g);
     const auto e = rnd(n * maxs * eh, g), wke = rnd(d * eh, g, 0.5f), wve = rnd(d * eh, g, 0.5f);
@@ -261,8 +262,9 @@ TEST_P(Dense, EdgeEncodeAndDistance) {
 TEST_P(Dense, Nearest) {
   const DenseKernels& k = *GetParam();
   std::mt19937 g(6);
-  // Radii: some, all (more candidates than the ranked selection keeps: the
-  // fallback) and few points inside; quant: integer positions (many ties).
+  // Radii: some, all and few points inside; quant: integer positions (many
+  // ties, which push the candidates of the ranked selection over its cap:
+  // the fallback).
   for (bool quant : {false, true})
     for (float r2 : {400.0f, 1e9f, 9.0f})
       for (int n : {0, 1, 15, 16, 17, 200, 1000}) {

@@ -141,8 +141,9 @@ struct Scenario {
   double ego_nominal_arrival = 0.0;  // s, the ego's nominal time to the conflict point
 };
 
-// Builds the scenario of `config` (validated first; an invalid config yields
-// its validation status and leaves *out untouched).
+// Builds the scenario of `config` (validated first; an invalid config, or a
+// geometry the family cannot place, such as a left-turn start inside the
+// oncoming lane, yields a status naming it and leaves *out untouched).
 Status build_scenario(const ScenarioConfig& config, Scenario* out,
                       const VehicleParams& vehicle = VehicleParams());
 
