@@ -48,7 +48,6 @@ def main(argv=None):
         return waiting_grid(a)
     collisions = runs = 0
     with tempfile.TemporaryDirectory() as d:
-        cfg_path, log_path = os.path.join(d, "cfg.json"), os.path.join(d, "log.npz")
         for brake, appr, v0, off, c in itertools.product(
                 [2.0, None], [12.0, 25.0], [2.0, 4.0], [-1.0, -0.5, 0.0, 0.5], [0.0, 1.0]):
             if a.limit and runs == a.limit:
@@ -60,17 +59,11 @@ def main(argv=None):
                    "ego": {"initial_speed": v0}, "geometry": {"approach_length": appr}}
             if brake:
                 cfg["agents"].update({"max_decel": [brake, brake], "yield_decel": [brake, brake]})
-            with open(cfg_path, "w") as f:
-                json.dump(cfg, f)
-            out = subprocess.run([a.exe, "run", "--scenario", "left-turn", "--config", cfg_path,
-                                  "--seed", "7", "--coop", str(c), "--threads", str(a.threads),
-                                  "--model", a.model, "--log", log_path, "--json", *a.extra],
-                                 capture_output=True, text=True)
-            if out.returncode != 0:
-                print(out.stderr, file=sys.stderr)
+            try:
+                m, z = run_once(a, cfg, 7, c, d)
+            except RuntimeError as e:
+                print(e, file=sys.stderr)
                 return 1
-            m = json.loads(out.stdout)["metrics"]
-            z = np.load(log_path)
             collisions += bool(m["collision"])
             t = "%.1f" % m["task_time"] if m["task_time"] is not None else "-"
             print("brake %-4s approach %2.0f m v0 %.0f off %+.1f s c %.0f: collision %d time %4s s "

@@ -13,12 +13,17 @@ SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "aimppi_
 
 @unittest.skipUnless(EXE and os.path.isfile(EXE), "AIMPPI_EXE is not set to the aimppi program")
 class LeftTurnGridSmoke(unittest.TestCase):
-    def test_two_runs(self):
-        out = subprocess.run([sys.executable, SCRIPT, "--exe", EXE, "--limit", "2",
+    def grid(self, *args):
+        """The first two runs of the grid: its three output lines."""
+        out = subprocess.run([sys.executable, SCRIPT, "--exe", EXE, *args, "--limit", "2",
                               "--threads", "1"], capture_output=True, text=True, timeout=300)
         self.assertEqual(out.returncode, 0, out.stderr)
         lines = out.stdout.strip().splitlines()
         self.assertEqual(len(lines), 3)
+        return lines
+
+    def test_two_runs(self):
+        lines = self.grid()
         for line, c in zip(lines[:2], ("0", "1")):
             m = re.match(r"brake 2.0  approach 12 m v0 2 off -1.0 s c (\d): collision ([01]) "
                          r"time +(\S+) s ego min ([\d.]+) m/s stopped ([\d.]+) s car min ([\d.]+)",
@@ -29,11 +34,7 @@ class LeftTurnGridSmoke(unittest.TestCase):
         self.assertRegex(lines[2], r"^\d+ collisions in 2 runs$")
 
     def test_waiting_two_runs(self):
-        out = subprocess.run([sys.executable, SCRIPT, "--exe", EXE, "--waiting", "--limit", "2",
-                              "--threads", "1"], capture_output=True, text=True, timeout=300)
-        self.assertEqual(out.returncode, 0, out.stderr)
-        lines = out.stdout.strip().splitlines()
-        self.assertEqual(len(lines), 3)
+        lines = self.grid("--waiting")
         for line, c in zip(lines[:2], ("0", "1")):
             m = re.match(r"seed 1 c (\d): collision ([01]) time +(\S+) s car crosses ([\d.]+) s "
                          r"ego min near it ([\d.]+) m/s car min ([\d.]+) m/s ego first ([01])$",
