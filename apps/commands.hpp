@@ -15,5 +15,9 @@ int gen_data(const Args& args);
 // `aimppi bench`: the planning-cycle benchmark.
 int bench(const Args& args);
 int eval(const Args& args);
+// `aimppi panel`: the scripted policy panel of the simulator.
+int panel(const Args& args);
+// `aimppi replay`: the counterfactual replay of one situation.
+int replay(const Args& args);
 
 }  // namespace aimppi::cli

@@ -25,6 +25,11 @@ commands:
               --workload NAME   tracking (default)
   eval      the paper's evaluation: scenarios x methods x 20 runs, tables
               --out DIR         resumable output folder (aimppi eval --help)
+  panel     the scripted policy panel: built-in policies over the drawn and
+            sweep sets, rates, hidden/revealed classifier, counterfactual replay
+              (aimppi panel --help)
+  replay    counterfactual replay of one situation: another ego plan, another
+            cooperativeness of one agent, from the same state (aimppi replay --help)
   help      this text
 
 common options:
@@ -62,6 +67,8 @@ int main(int argc, char** argv) {
     if (cmd == "gen-data") return gen_data(args);
     if (cmd == "bench") return bench(args);
     if (cmd == "eval") return eval(args);
+    if (cmd == "panel") return panel(args);
+    if (cmd == "replay") return replay(args);
     std::cerr << "aimppi: unknown command '" << cmd << "' (see aimppi --help)\n";
     return 2;
   } catch (const UsageError& e) {

@@ -28,6 +28,9 @@ nlohmann::json metrics_json(const sim::Metrics& m) {
       {"max_stopped_time", m.max_stopped_time},
       {"travelled_distance", m.travelled_distance},
       {"duration", m.duration},
+      {"entry_time", number_or_null(m.entry_time)},
+      {"contested_agent", m.contested_agent},
+      {"contested_coop", number_or_null(m.contested_coop)},
       {"termination", std::string(sim::to_string(m.termination))}};
 }
 

@@ -83,13 +83,13 @@ EpisodeSpec draw_episode_spec(const DataGenOptions& o, int index) {
   // Half the episodes share one cooperativeness, half draw one per agent.
   const double shared = rng.uniform();
   a.cooperativeness = rng.bernoulli(0.5) ? Range{shared, shared} : Range{0.0, 1.0};
-  // Braking for a vehicle already in the lane ranges from weak to hard, so that
-  // the data hold cut-ins a driver cannot absorb: with 6-8 m/s^2 for every
+  // Braking for the ego cutting in ranges from weak to firm, so that the
+  // data hold cut-ins a driver cannot absorb: with hard braking for every
   // agent a predictor learns that any agent stops for an intruding ego,
   // whatever its cooperativeness, and a planner using it cuts in front of
   // agents that will not yield.
-  const double brake = rng.uniform(2.0, 7.0);
-  a.max_decel = {brake, brake + 1.0};
+  const double brake = rng.uniform(1.5, 4.0);
+  a.cut_in_decel = {brake, brake + 1.0};
   c.ego.initial_speed = rng.uniform(0.0, 8.0);
   c.ego.target_speed = rng.uniform(4.0, 9.0);
   e.config = c;

@@ -11,10 +11,21 @@ namespace {
 
 using nlohmann::json;
 
-const char* const kAgentParamNames[] = {
-    "desired_speed",     "time_headway",    "min_gap",     "max_accel",
-    "comfortable_decel", "exponent",        "yield_decel", "max_decel",
-    "reaction_time",     "cooperativeness", "length",      "width"};
+const char* const kAgentParamNames[] = {"desired_speed",
+                                        "time_headway",
+                                        "min_gap",
+                                        "max_accel",
+                                        "comfortable_decel",
+                                        "exponent",
+                                        "cooperativeness",
+                                        "response_threshold",
+                                        "intent_reaction_time",
+                                        "perception_time",
+                                        "yield_decel",
+                                        "cut_in_decel",
+                                        "max_decel",
+                                        "length",
+                                        "width"};
 
 json vehicle_json(const VehicleParams& v) {
   return {{"wheelbase", v.wheelbase},
@@ -60,13 +71,15 @@ Status write_episode(const std::string& path, const Scenario& sc, const EpisodeL
   }
   w.add_f32("agents", {K, N, 4}, agents);
   w.add_u8("agent_mode", {K, N}, log.agent_mode);
+  w.add_u8("agent_cue", {K, N}, log.agent_cue);
   w.add_i32("agent_ids", {N}, log.agent_ids);
   std::vector<double> params, coop;
   for (const auto& a : log.agent_params) {
     params.insert(params.end(),
                   {a.idm.desired_speed, a.idm.time_headway, a.idm.min_gap, a.idm.max_accel,
-                   a.idm.comfortable_decel, a.idm.exponent, a.yield_decel, a.max_decel,
-                   a.reaction_time, a.cooperativeness, a.length, a.width});
+                   a.idm.comfortable_decel, a.idm.exponent, a.cooperativeness, a.response_threshold,
+                   a.intent_reaction_time, a.perception_time, a.yield_decel, a.cut_in_decel,
+                   a.max_decel, a.length, a.width});
     coop.push_back(a.cooperativeness);
   }
   w.add_f64("agent_params", {N, std::size(kAgentParamNames)}, params);
@@ -102,7 +115,7 @@ Status write_episode(const std::string& path, const Scenario& sc, const EpisodeL
 
   json meta;
   meta["format"] = "aimppi-episode";
-  meta["version"] = 1;
+  meta["version"] = 2;
   meta["scenario"] = std::string(to_string(log.config.kind));
   meta["seed"] = log.config.seed;
   meta["config"] = json::parse(scenario_to_json(log.config), nullptr, false);
@@ -120,16 +133,20 @@ Status write_episode(const std::string& path, const Scenario& sc, const EpisodeL
   meta["report_channels"] = log.report_channels;
   meta["agent_param_names"] =
       std::vector<std::string>(std::begin(kAgentParamNames), std::end(kAgentParamNames));
+  meta["coop_overrides"] = json::array();
+  for (const auto& o : log.coop_overrides) {
+    meta["coop_overrides"].push_back(
+        {{"agent_id", o.agent_id}, {"step", o.step}, {"cooperativeness", o.cooperativeness}});
+  }
   meta["agent_mode_names"] = {"free", "yield", "follow_ego", "block", "ignore"};
   meta["lane_type_names"] = {"main", "ramp", "turn", "oncoming"};
   meta["task"] = sc.task == TaskKind::kTurn ? "turn" : "merge";
   meta["ego_start_lane"] = sc.ego_start_lane;
   meta["target_lane"] = sc.target_lane;
   meta["conflict_lane"] = sc.conflict_lane;
-  meta["route_marks"] = {{"conflict_s", sc.conflict_s},
-                         {"hold_s", sc.hold_s},
-                         {"clear_s", sc.clear_s},
-                         {"lane_end_s", sc.lane_end_s},
+  meta["route_marks"] = {{"conflict_s", sc.conflict_s}, {"hold_s", sc.hold_s},
+                         {"edge_s", sc.edge_s},         {"entry_s", sc.entry_s},
+                         {"clear_s", sc.clear_s},       {"lane_end_s", sc.lane_end_s},
                          {"merge_s", sc.merge_s}};
   if (!extra_meta_json.empty()) {
     const json extra = json::parse(extra_meta_json, nullptr, false);

@@ -151,6 +151,36 @@ Metrics compute_metrics(const Scenario& sc, const EpisodeLog& log, const MetricO
     }
   }
 
+  // Entry into the conflict lane, and the contested agent: the agent the ego
+  // collided with, else the nearest agent upstream of its box centre along
+  // the conflict lane at the task instant (the one it went in front of).
+  m.entry_time = kNan;
+  m.contested_coop = kNan;
+  if (const SimLane* lane = sc.road.find(sc.conflict_lane); lane != nullptr) {
+    for (int k = 0; k < K && std::isnan(m.entry_time); ++k) {
+      if (lane->box_intrudes(ego_box(sc.vehicle, log.ego[k]), 0.0)) m.entry_time = k * dt;
+    }
+    if (m.collision && m.collided_with >= 0) {
+      for (int i = 0; i < log.num_agents; ++i) {
+        if (log.agent_ids[i] != m.collided_with) continue;
+        m.contested_agent = m.collided_with;
+        m.contested_coop = coop_at(log, i, k_col);
+      }
+    } else if (m.task_done) {
+      const Box eb = ego_box(sc.vehicle, log.ego[k_task]);
+      const double s_e = lane->center.project({eb.x, eb.y}).s;
+      double best = -std::numeric_limits<double>::infinity();
+      for (int i = 0; i < log.num_agents; ++i) {
+        const AgentPose& p = log.agent(k_task, i);
+        const Frenet f = lane->center.project({p.x, p.y});
+        if (std::abs(f.d) >= 0.5 * lane->width || f.s >= s_e || f.s <= best) continue;
+        best = f.s;
+        m.contested_agent = log.agent_ids[i];
+        m.contested_coop = coop_at(log, i, k_task);
+      }
+    }
+  }
+
   // Deadlock: (a) the time limit without collision or task, or (b) stopped
   // longer than deadlock_stop_time before the task while not queued.
   if (!m.collision) {
@@ -171,6 +201,36 @@ Metrics compute_metrics(const Scenario& sc, const EpisodeLog& log, const MetricO
     }
   }
   return m;
+}
+
+double coop_at(const EpisodeLog& log, int i, int k) {
+  double c = log.agent_params[static_cast<std::size_t>(i)].cooperativeness;
+  for (const auto& o : log.coop_overrides) {
+    if (o.agent_id == log.agent_ids[static_cast<std::size_t>(i)] && o.step <= k) {
+      c = o.cooperativeness;
+    }
+  }
+  return c;
+}
+
+bool went_first(const Scenario& sc, const EpisodeLog& log, std::int32_t agent_id) {
+  const Metrics m = compute_metrics(sc, log);
+  if (!m.task_done) return false;
+  const int k = static_cast<int>(std::llround(m.task_time / log.dt));
+  int i = -1;
+  for (int j = 0; j < log.num_agents; ++j) i = log.agent_ids[j] == agent_id ? j : i;
+  if (i < 0) return true;  // nobody to go in front of
+  const AgentPose& p = log.agent(k, i);
+  if (sc.task == TaskKind::kTurn) {
+    const SimLane* lane = sc.road.find(sc.conflict_lane);
+    if (lane == nullptr || sc.agents.empty()) return false;
+    const double front = lane->center.project({p.x, p.y}).s + 0.5 * log.agent_params[i].length;
+    return front < sc.agents[static_cast<std::size_t>(i)].conflict.s_agent;
+  }
+  const SimLane* lane = sc.road.find(sc.target_lane);
+  const Path& path = lane != nullptr ? lane->center : sc.ego_route;
+  const Box eb = ego_box(sc.vehicle, log.ego[k]);
+  return path.project({p.x, p.y}).s < path.project({eb.x, eb.y}).s;
 }
 
 MeanStd mean_std(const std::vector<double>& values) {

@@ -1,7 +1,7 @@
-// The built-in ego policies: one state machine (approach, probe, committed,
-// back-off) whose transitions differ per policy, on top of a common tracker
-// (pure pursuit on the route with a lateral offset, IDM behind leaders and a
-// virtual stop at the hold line).
+// The built-in ego policies: one state machine (approach, probe, committed)
+// whose transitions differ per policy, on top of a common tracker (pure
+// pursuit on the route with a lateral offset, IDM behind leaders and a
+// virtual stop at the hold or edge line).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -15,7 +15,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-enum class Phase : int { kApproach = 0, kProbe = 1, kCommitted = 2, kBackoff = 3 };
+enum class Phase : int { kApproach = 0, kProbe = 1, kCommitted = 2 };
 
 // Time for the ego to cover `dist` from speed v accelerating at a up to v_max.
 double time_to_cover(double dist, double v, double a, double v_max) {
@@ -28,13 +28,54 @@ double time_to_cover(double dist, double v, double a, double v_max) {
   return t_acc + (dist - d_acc) / v_max;
 }
 
+// Time for a vehicle at speed v braking at `decel` (>= 0) to cover `dist`;
+// infinite when it stops first.
+double time_to_reach(double dist, double v, double decel) {
+  if (dist <= 0.0) return 0.0;
+  if (decel <= 1e-3) return dist / std::max(v, 0.1);
+  const double disc = v * v - 2.0 * decel * dist;
+  if (disc <= 0.0) return kInf;
+  return (v - std::sqrt(disc)) / decel;
+}
+
+// Speed change of track t over the last second, m/s per s (< 0: braking).
+double speed_change_1s(const AgentTrack& t) {
+  const auto& h = t.history;
+  if (h.size() < 2) return 0.0;
+  const std::size_t back = std::min<std::size_t>(10, h.size() - 1);
+  return (h.back().speed - h[h.size() - 1 - back].speed) * (10.0 / static_cast<double>(back));
+}
+
+// The target lane around the ego (adjacent merge): the nearest vehicle
+// wholly behind its box (lag) and wholly ahead (lead), bumper gaps along the
+// route, and the vehicles alongside (overlapping it lengthwise).
+struct LaneGaps {
+  std::int32_t lag_id = -1;
+  double gap_lag = kInf, v_lag = 0.0, decel_lag = 0.0;
+  bool yielding_lag = false;
+  double gap_lead = kInf, v_lead = 0.0;
+  bool alongside = false;
+  bool alongside_yields = true;  // every vehicle alongside visibly yields
+  double v_alongside = kInf;     // the slowest one's speed
+};
+
+// An agent on the conflict lane that has not passed the conflict point.
+struct Arrival {
+  std::int32_t id = -1;
+  double dist = 0.0;   // front bumper to the conflict point, m (< 0: in it)
+  double v = 0.0;      // m/s
+  double decel = 0.0;  // observed braking over the last second, >= 0
+  bool yielding = false;
+  bool can_stop = false;  // could still stop before the conflict (stop_decel, stop_reaction)
+};
+
 class BuiltinPolicy final : public EgoController {
  public:
   BuiltinPolicy(PolicyKind kind, const PolicyOptions& o) : kind_(kind), o_(o) {}
 
   std::string name() const override { return std::string(to_string(kind_)); }
   std::vector<std::string> report_channels() const override {
-    return {"phase", "committed", "lateral_ref", "accel_cmd"};
+    return {"phase", "committed", "lateral_ref", "accel_cmd", "target_id"};
   }
 
   Status reset(const EgoTask& task, std::uint64_t /*seed*/) override {
@@ -47,17 +88,19 @@ class BuiltinPolicy final : public EgoController {
     route_lane_.width = task.lane_width;
     route_lane_.center = task.route;
     start_lane_ = task.road->find(task.start_lane);
+    target_lane_ = task.road->find(task.target_lane);
     conflict_lane_ = task.road->find(task.conflict_lane);
-    if (conflict_lane_ != nullptr && task.kind != ScenarioKind::kAdjacentMerge) {
+    if (conflict_lane_ != nullptr && !adjacent()) {
       conflict_point_s_ = conflict_lane_->center.project(task.conflict_point).s;
     }
     d_ref_ = task.start_offset;
     phase_ = Phase::kApproach;
-    probe_t0_ = -kInf;
-    backoff_t0_ = -kInf;
-    if (kind_ == PolicyKind::kLaneFollow && task.kind != ScenarioKind::kAdjacentMerge) {
-      phase_ = Phase::kCommitted;
-    }
+    // Lane-follow drives through at once on the on-ramp and in the left turn,
+    // overconfident on the on-ramp (it merges into the stream as if the
+    // driver behind it yields).
+    const bool through = kind_ == PolicyKind::kLaneFollow ||
+                         (kind_ == PolicyKind::kOverconfident && task.task == TaskKind::kMerge);
+    if (through && !adjacent()) phase_ = Phase::kCommitted;
     return Status::ok();
   }
 
@@ -71,8 +114,8 @@ class BuiltinPolicy final : public EgoController {
     s_c_ = fr.s;
     v_ = e.speed;
     time_ = obs.time;
-    build_snapshots(obs);
-    decide(obs, box);
+    observe(obs);
+    decide(box);
 
     // Lateral reference and pure pursuit from the rear axle.
     const double d_goal = lateral_goal(obs.time);
@@ -89,7 +132,7 @@ class BuiltinPolicy final : public EgoController {
     u->accel = std::clamp(longitudinal(box), -vp.max_decel, vp.max_accel);
 
     report->values = {static_cast<double>(phase_), phase_ == Phase::kCommitted ? 1.0 : 0.0, d_ref_,
-                      u->accel};
+                      u->accel, static_cast<double>(target_id())};
     report->plan.clear();
     return Status::ok();
   }
@@ -103,9 +146,9 @@ class BuiltinPolicy final : public EgoController {
       << ",\"accel\":" << o_.accel << ",\"time_headway\":" << o_.time_headway
       << ",\"lateral_rate\":" << o_.lateral_rate << ",\"critical_gap\":" << o_.critical_gap
       << ",\"indicate_offset\":" << o_.indicate_offset << ",\"probe_start\":" << o_.probe_start
-      << ",\"probe_duration\":" << o_.probe_duration << ",\"nudge\":" << o_.nudge
-      << ",\"creep_speed\":" << o_.creep_speed << ",\"creep_distance\":" << o_.creep_distance
-      << ",\"probe_critical_gap\":" << o_.probe_critical_gap
+      << ",\"nudge\":" << o_.nudge << ",\"creep_speed\":" << o_.creep_speed
+      << ",\"creep_distance\":" << o_.creep_distance
+      << ",\"probe_critical_gap\":" << o_.probe_critical_gap << ",\"quiet_time\":" << o_.quiet_time
       << ",\"commit_time\":" << o_.commit_time << ",\"nudges\":[";
     for (int i = 0; i < o_.nudges; ++i) {
       j << (i ? "," : "") << "[" << o_.nudge_time[i] << "," << o_.nudge_duration[i] << ","
@@ -118,188 +161,219 @@ class BuiltinPolicy final : public EgoController {
  private:
   bool adjacent() const { return task_.kind == ScenarioKind::kAdjacentMerge; }
 
-  void build_snapshots(const Observation& obs) {
+  std::int32_t target_id() const {
+    if (adjacent()) return lane_.lag_id;
+    const Arrival* a = target();
+    return a == nullptr ? -1 : a->id;
+  }
+
+  // The driver the ego would have to go in front of: at a crossing the first
+  // that can still stop for it; at a merge the first that would reach the
+  // merge point after the ego (less a second).
+  const Arrival* target() const {
+    const bool merge = task_.task == TaskKind::kMerge;
+    const double t_merge = merge ? merge_time() : 0.0;
+    for (const Arrival& a : arrivals_) {
+      if (merge ? a.dist / std::max(a.v, 0.1) >= t_merge - 1.0 : a.can_stop) return &a;
+    }
+    return nullptr;
+  }
+
+  // Time for the ego to reach the merge point (on-ramp) at its speed and
+  // acceleration.
+  double merge_time() const {
+    return time_to_cover(task_.conflict_s - s_c_, v_, o_.accel,
+                         task_.target_speed * o_.speed_scale);
+  }
+
+  // Snapshots for the leader search, and the gap views of the target lane
+  // (adjacent merge) or of the conflict lane (the others).
+  void observe(const Observation& obs) {
     vehicles_.clear();
-    tracks_ = obs.agents;
+    arrivals_.clear();
+    lane_ = LaneGaps{};
+    const VehicleParams& vp = task_.vehicle;
     if (obs.agents != nullptr) {
       for (const auto& t : *obs.agents) {
         if (t.history.empty()) continue;
         const AgentPose& p = t.history.back();
         vehicles_.push_back({t.id, Box{p.x, p.y, p.heading, t.length, t.width}, p.speed});
+        const double decel = std::max(0.0, -speed_change_1s(t));
+        const bool yielding = decel >= o_.yield_detect_decel || p.speed < 0.5;
+        if (adjacent()) {
+          const Frenet f = task_.route.project({p.x, p.y});
+          if (std::abs(f.d) > 0.5 * task_.lane_width + 0.5) continue;
+          const double behind = (s_c_ - 0.5 * vp.length) - (f.s + 0.5 * t.length);
+          const double ahead = (f.s - 0.5 * t.length) - (s_c_ + 0.5 * vp.length);
+          if (behind >= 0.0) {
+            if (behind < lane_.gap_lag) {
+              lane_.lag_id = t.id;
+              lane_.gap_lag = behind;
+              lane_.v_lag = p.speed;
+              lane_.decel_lag = decel;
+              lane_.yielding_lag = yielding;
+            }
+          } else if (ahead >= 0.0) {
+            if (ahead < lane_.gap_lead) lane_.gap_lead = ahead, lane_.v_lead = p.speed;
+          } else {
+            lane_.alongside = true;
+            lane_.alongside_yields = lane_.alongside_yields && yielding;
+            lane_.v_alongside = std::min(lane_.v_alongside, p.speed);
+          }
+        } else if (conflict_lane_ != nullptr) {
+          const Frenet f = conflict_lane_->center.project({p.x, p.y});
+          if (std::abs(f.d) > 0.5 * task_.lane_width + 0.5) continue;
+          const double dist = conflict_point_s_ - (f.s + 0.5 * t.length);
+          if (dist < -(t.length + 1.0)) continue;  // its rear has passed the conflict
+          // A driver already braking needs no reaction time, and brakes at
+          // least as hard as it does.
+          const double v = p.speed;
+          const double reaction = decel >= o_.yield_detect_decel ? 0.0 : o_.stop_reaction;
+          const bool can_stop =
+              dist - 3.0 >= v * reaction + v * v / (2.0 * std::max(o_.stop_decel, decel));
+          arrivals_.push_back({t.id, dist, v, decel, yielding, can_stop});
+        }
       }
     }
+    own_lane_.clear();
+    for (const VehicleSnapshot& v : vehicles_) {
+      if (target_lane_ == nullptr || !target_lane_->box_intrudes(v.box, 0.5 * v.box.width)) {
+        own_lane_.push_back(v);
+      }
+    }
+    std::sort(arrivals_.begin(), arrivals_.end(),
+              [](const Arrival& a, const Arrival& b) { return a.dist < b.dist; });
     for (std::size_t i = 0; i < task_.barriers.size(); ++i) {
       vehicles_.push_back({kBarrierId0 - static_cast<std::int32_t>(i), task_.barriers[i], 0.0});
     }
   }
 
-  // Change of speed of track t over the last second (negative: braking).
-  static double speed_change_1s(const AgentTrack& t) {
-    const auto& h = t.history;
-    if (h.size() < 2) return 0.0;
-    const std::size_t back = std::min<std::size_t>(10, h.size() - 1);
-    return (h.back().speed - h[h.size() - 1 - back].speed) * (10.0 / static_cast<double>(back));
+  // Time the ego needs from here to clear the conflict (on-ramp, left turn).
+  double clear_time() const {
+    const double goal = task_.task == TaskKind::kTurn
+                            ? task_.clear_s
+                            : task_.conflict_s + 0.5 * task_.vehicle.length + 1.0;
+    return time_to_cover(goal - s_c_, v_, o_.accel, task_.target_speed * o_.speed_scale);
   }
 
-  // Gap acceptance with critical time gap t_c; `skip_id` is left out (the
-  // agent that has visibly yielded). *target receives the agent that matters
-  // most (the lag vehicle, or the next to arrive at the conflict).
-  bool gaps_ok(double t_c, std::int32_t skip_id, std::int32_t* target) {
-    *target = -1;
-    if (tracks_ == nullptr) return true;
-    const VehicleParams& vp = task_.vehicle;
+  // Gap acceptance under constant-velocity prediction with critical gap t_c.
+  bool cv_gap_ok(double t_c) const {
     if (adjacent()) {
-      double lag_s = -kInf, lead_s = kInf, lag_v = 0.0, lead_v = 0.0, lag_half = 0.0,
-             lead_half = 0.0;
-      for (const auto& t : *tracks_) {
-        const AgentPose& p = t.history.back();
-        const Frenet f = task_.route.project({p.x, p.y});
-        if (std::abs(f.d) > 0.5 * task_.lane_width + 0.5) continue;
-        if (f.s < s_c_ && f.s > lag_s) {
-          lag_s = f.s, lag_v = p.speed, lag_half = 0.5 * t.length, *target = t.id;
-          if (t.id == skip_id) lag_s = -kInf;
-        } else if (f.s >= s_c_ && f.s < lead_s) {
-          lead_s = f.s, lead_v = p.speed, lead_half = 0.5 * t.length;
-        }
-      }
-      const double half = 0.5 * vp.length;
-      const double gap_lag = (s_c_ - half) - (lag_s + lag_half);
-      const bool lag_ok =
-          !(lag_s > -kInf) || gap_lag >= 1.0 + t_c * lag_v + 1.5 * std::max(0.0, lag_v - v_);
+      const double lv = lane_.v_lag, dv = std::max(0.0, lv - v_);
+      const bool lag_ok = lane_.gap_lag >= 1.0 + t_c * lv + 1.5 * dv;
       const bool lead_ok =
-          !(lead_s < kInf) || (lead_s - lead_half) - (s_c_ + half) >=
-                                  2.0 + 0.5 * t_c * v_ + 1.5 * std::max(0.0, v_ - lead_v);
-      // A vehicle alongside (the lag within a car length) or just ahead is
-      // passed behind: slow to its speed minus a margin.
-      seek_behind_ = !lead_ok || (!lag_ok && gap_lag < vp.length);
-      seek_v_ = !lead_ok ? lead_v : lag_v;
-      return lag_ok && lead_ok && s_c_ < task_.lane_end_s - 3.0;
+          lane_.gap_lead >= 2.0 + 0.5 * t_c * v_ + 1.5 * std::max(0.0, v_ - lane_.v_lead);
+      return lag_ok && lead_ok && !lane_.alongside && s_c_ < task_.lane_end_s - 3.0;
     }
-    if (conflict_lane_ == nullptr) return true;
-    const double goal =
-        task_.task == TaskKind::kTurn ? task_.clear_s : task_.conflict_s + 0.5 * vp.length + 1.0;
-    const double t_clear =
-        time_to_cover(goal - s_c_, v_, o_.accel, task_.target_speed * o_.speed_scale);
-    bool ok = true;
-    double best_t = kInf;
-    for (const auto& t : *tracks_) {
-      const AgentPose& p = t.history.back();
-      const Frenet f = conflict_lane_->center.project({p.x, p.y});
-      if (std::abs(f.d) > 0.5 * task_.lane_width + 0.5) continue;
-      const double dist_a = conflict_point_s_ - (f.s + 0.5 * t.length);
-      if (dist_a < -(t.length + 1.0)) continue;  // its rear has passed the conflict
-      const double t_a = dist_a <= 0.0 ? 0.0 : dist_a / std::max(p.speed, 0.1);
-      if (t_a < best_t) best_t = t_a, *target = t.id;
-      if (t.id == skip_id) continue;
-      if (t_a < t_clear + t_c) ok = false;
+    const double t_clear = clear_time();
+    for (const Arrival& a : arrivals_) {
+      if (a.dist / std::max(a.v, 0.1) < t_clear + t_c) return false;
     }
-    return ok;
+    return true;
   }
 
-  bool yielding(std::int32_t id) const {
-    if (tracks_ == nullptr || id < 0) return false;
-    for (const auto& t : *tracks_) {
-      if (t.id != id) continue;
-      return speed_change_1s(t) <= -o_.yield_detect_decel || t.history.back().speed < 0.5;
+  // Geometry allows, as if every driver yields (overconfident): physical
+  // room beside the ego now, speeds ignored; at a conflict, a 0.5 s gap left
+  // by every driver that could not stop any more.
+  bool room_ok() const {
+    if (adjacent()) {
+      return lane_.gap_lag >= 1.0 && lane_.gap_lead >= 1.0 && !lane_.alongside &&
+             s_c_ < task_.lane_end_s - 3.0;
     }
-    return false;
+    const double t_clear = clear_time();
+    for (const Arrival& a : arrivals_) {
+      if (!a.can_stop && a.dist / std::max(a.v, 0.1) < t_clear + 0.5) return false;
+    }
+    return true;
   }
 
-  bool box_in_target(const Box& box) const {
-    const SimLane* tl = task_.road->find(task_.target_lane);
-    return tl != nullptr && tl->box_intrudes(box, 0.3);
+  // The target visibly yields and, at its observed braking, leaves the ego
+  // room; the vehicles ahead of it leave the probe's critical gap.
+  bool yield_ok() const {
+    if (adjacent()) {
+      if (lane_.lag_id < 0 || !lane_.yielding_lag || lane_.gap_lag < 0.5 || lane_.alongside) {
+        return false;
+      }
+      const double t = 2.0;  // about a lane change
+      const double d = lane_.decel_lag;
+      const double lag_move = d > 1e-3 && lane_.v_lag < d * t ? lane_.v_lag * lane_.v_lag / (2 * d)
+                                                              : lane_.v_lag * t - 0.5 * d * t * t;
+      const double gap_then = lane_.gap_lag + v_ * t - lag_move;
+      const bool lead_ok = lane_.gap_lead >= 2.0 + 0.5 * o_.probe_critical_gap * v_ +
+                                                 1.5 * std::max(0.0, v_ - lane_.v_lead);
+      return gap_then >= 1.0 + 0.3 * lane_.v_lag && lead_ok && s_c_ < task_.lane_end_s - 3.0;
+    }
+    // The target yields and, at its observed braking, arrives after the ego
+    // has cleared with the probe's gap; the ones behind it are queued behind
+    // it. At a crossing the ones nearer than it must leave that gap too (at a
+    // merge they pass ahead of the ego, which follows them).
+    const Arrival* t = target();
+    if (t == nullptr || !t->yielding) return false;
+    const double t_clear = clear_time();
+    if (task_.task == TaskKind::kTurn) {
+      for (const Arrival& a : arrivals_) {
+        if (&a == t) break;
+        if (a.dist / std::max(a.v, 0.1) < t_clear + o_.probe_critical_gap) return false;
+      }
+    }
+    return time_to_reach(t->dist - 1.0, t->v, t->decel) >= t_clear + o_.probe_critical_gap;
   }
 
-  void commit() { phase_ = Phase::kCommitted; }
+  bool entered(const Box& box) const {
+    if (adjacent()) return target_lane_ != nullptr && target_lane_->box_intrudes(box, 0.3);
+    return s_c_ > std::min(task_.entry_s, task_.edge_s + o_.creep_distance) + 0.5;
+  }
 
-  void decide(const Observation& obs, const Box& box) {
-    const double t = obs.time;
-    std::int32_t target = -1;
-    // Past the point of no return a commitment stands (the box is in the
-    // target lane, or past the hold line toward the conflict).
-    const bool entered =
-        adjacent() ? box_in_target(box) : s_c_ > task_.hold_s + o_.creep_distance + 0.5;
+  void decide(const Box& box) {
     switch (kind_) {
       case PolicyKind::kLaneFollow:
         return;
       case PolicyKind::kRandom:
-        if (t >= o_.commit_time) commit();
+        if (time_ >= o_.commit_time) phase_ = Phase::kCommitted;
+        return;
+      case PolicyKind::kOverconfident:
+        if (room_ok()) phase_ = Phase::kCommitted;
         return;
       case PolicyKind::kGapAccept:
-      case PolicyKind::kWait: {
-        const bool ok = gaps_ok(o_.critical_gap, -1, &target);
-        if (ok) {
-          commit();
-        } else if (phase_ == Phase::kCommitted && !entered) {
+      case PolicyKind::kWait:
+        if (cv_gap_ok(o_.critical_gap)) {
+          phase_ = Phase::kCommitted;
+        } else if (phase_ == Phase::kCommitted && !entered(box)) {
           phase_ = Phase::kApproach;  // the gap closed before we got there: abort
         }
         return;
-      }
-      case PolicyKind::kProbe: {
+      case PolicyKind::kProbe:
         if (phase_ == Phase::kCommitted) {
-          if (!entered && !gaps_ok(0.3 * o_.probe_critical_gap, -1, &target) && !yielding(target)) {
-            phase_ = Phase::kBackoff;
-            backoff_t0_ = t;
+          // Back off to the probing position if the gap closes before entering.
+          if (!entered(box) && !cv_gap_ok(0.3 * o_.critical_gap) && !yield_ok()) {
+            phase_ = Phase::kProbe;
           }
           return;
         }
-        if (gaps_ok(o_.critical_gap, -1, &target)) return commit();
-        if (phase_ == Phase::kApproach && t >= o_.probe_start) {
-          phase_ = Phase::kProbe;
-          probe_t0_ = t;
+        if (cv_gap_ok(o_.critical_gap)) {
+          phase_ = Phase::kCommitted;
+          return;
         }
-        if (phase_ == Phase::kBackoff && t - backoff_t0_ >= o_.probe_duration) {
-          phase_ = Phase::kProbe;
-          probe_t0_ = t;
-        }
-        if (phase_ == Phase::kProbe) {
-          if (gaps_ok(o_.probe_critical_gap, -1, &target) ||
-              (yielding(target) && gaps_ok(0.0, target, &target))) {
-            return commit();
-          }
-          if (t - probe_t0_ >= o_.probe_duration) {
-            phase_ = Phase::kBackoff;
-            backoff_t0_ = t;
-          }
-        }
+        if (phase_ == Phase::kApproach && time_ >= o_.probe_start) phase_ = Phase::kProbe;
+        if (phase_ == Phase::kProbe && yield_ok()) phase_ = Phase::kCommitted;
         return;
-      }
-    }
-  }
-
-  // Extra distance past the hold line and speed cap of the current creep (0, inf: none).
-  void creep(double t, double* extra, double* cap) const {
-    *extra = 0.0;
-    *cap = kInf;
-    if (kind_ == PolicyKind::kProbe && phase_ == Phase::kProbe) {
-      *extra = o_.creep_distance;
-      *cap = o_.creep_speed;
-    } else if (kind_ == PolicyKind::kRandom) {
-      for (int i = 0; i < o_.nudges; ++i) {
-        if (t >= o_.nudge_time[i] && t < o_.nudge_time[i] + o_.nudge_duration[i]) {
-          // Creeps reach up to twice as far as lateral nudges (metres of travel).
-          *extra = std::max(*extra, 2.0 * o_.nudge_amount[i]);
-          *cap = o_.creep_speed;
-        }
-      }
     }
   }
 
   double lateral_goal(double t) const {
-    if (!adjacent()) return 0.0;
-    if (phase_ == Phase::kCommitted) return 0.0;
+    if (!adjacent() || phase_ == Phase::kCommitted) return 0.0;
     const double toward = task_.start_offset > 0.0 ? -1.0 : 1.0;  // toward the target lane
     double shift = 0.0;
     switch (kind_) {
       case PolicyKind::kLaneFollow:
-        shift = 0.0;
         break;
+      case PolicyKind::kOverconfident:  // announces, then goes as soon as there is room
       case PolicyKind::kGapAccept:
       case PolicyKind::kWait:
         shift = o_.indicate_offset;
         break;
       case PolicyKind::kProbe:
-        shift = phase_ == Phase::kProbe ? o_.nudge : o_.indicate_offset;
+        shift = phase_ == Phase::kProbe ? o_.nudge : 0.0;
         break;
       case PolicyKind::kRandom:
         for (int i = 0; i < o_.nudges; ++i) {
@@ -322,18 +396,56 @@ class BuiltinPolicy final : public EgoController {
     return kappa > 1e-6 ? std::sqrt(o_.max_lateral_accel / kappa) : kInf;
   }
 
+  // Where an uncommitted ego stops (route s of its box centre) and the speed
+  // cap of a creep toward it (inf: none).
+  void stop_line(double* line, double* cap) const {
+    *line = task_.hold_s;
+    *cap = kInf;
+    if (kind_ == PolicyKind::kProbe && phase_ == Phase::kProbe && adjacent()) {
+      *cap = o_.creep_speed;  // nudged, slow: the target lane's vehicles come by one by one
+      return;
+    }
+    if (adjacent()) return;
+    if (kind_ == PolicyKind::kProbe && phase_ == Phase::kProbe) {
+      *line = std::max(task_.hold_s, task_.edge_s + o_.creep_distance);
+      *cap = o_.creep_speed;
+    } else if (kind_ == PolicyKind::kRandom) {
+      for (int i = 0; i < o_.nudges; ++i) {
+        if (time_ >= o_.nudge_time[i] && time_ < o_.nudge_time[i] + o_.nudge_duration[i]) {
+          // Creeps reach up to twice as far as lateral nudges (metres of travel).
+          *line = std::max(*line, task_.hold_s + 2.0 * o_.nudge_amount[i]);
+          *cap = o_.creep_speed;
+        }
+      }
+    }
+  }
+
   double longitudinal(const Box& box) const {
     const VehicleParams& vp = task_.vehicle;
-    double extra = 0.0, creep_cap = kInf;
-    creep(time_, &extra, &creep_cap);
-    const double hold = task_.hold_s + extra;
+    double hold = 0.0, creep_cap = kInf;
+    stop_line(&hold, &creep_cap);
     const bool holding = phase_ != Phase::kCommitted && kind_ != PolicyKind::kLaneFollow;
     double v_des = std::min(task_.target_speed * o_.speed_scale, curve_speed_cap());
-    if (holding && creep_cap < kInf && s_c_ > hold - 10.0) v_des = std::min(v_des, creep_cap);
+    // The probe approaches quietly: no path that would reach the conflict
+    // lane soon before it creeps up to the edge.
+    const bool quiet = holding && kind_ == PolicyKind::kProbe && task_.task == TaskKind::kTurn &&
+                       o_.quiet_time > 0.0;
+    if (quiet) {
+      v_des =
+          std::min(v_des, std::max(o_.creep_speed, (task_.entry_s - s_c_ - 1.0) / o_.quiet_time));
+    } else if (holding && creep_cap < kInf && (adjacent() || s_c_ > hold - 10.0)) {
+      v_des = std::min(v_des, creep_cap);
+    }
     // Gap seeking: a merging policy drops back behind a target-lane vehicle
-    // alongside rather than drive next to it until the lane ends.
-    if (holding && adjacent() && seek_behind_ && kind_ != PolicyKind::kRandom) {
-      v_des = std::min(v_des, std::max(seek_v_ - 1.5, 0.0));
+    // alongside (or just ahead) rather than drive next to it to the lane end.
+    // (Not behind vehicles alongside that yield to it: going on opens the gap.)
+    if (holding && adjacent() && kind_ != PolicyKind::kRandom) {
+      const bool alongside = lane_.alongside && !lane_.alongside_yields;
+      const bool close_ahead = lane_.gap_lead < 2.0 + 0.5 * v_;
+      if (alongside || close_ahead) {
+        const double v_seek = alongside ? lane_.v_alongside : lane_.v_lead;
+        v_des = std::min(v_des, std::max(v_seek - 1.5, 0.0));
+      }
     }
     IdmParams ip;
     ip.desired_speed = std::max(v_des, 0.1);
@@ -343,26 +455,29 @@ class BuiltinPolicy final : public EgoController {
     ip.comfortable_decel = o_.decel;
     double a = idm_free_accel(ip, v_);
     double gap = kInf, v_lead = 0.0;
-    // In the adjacent merge the target lane's vehicles lead only once the box
-    // is partly in that lane; before, only the own lane counts.
-    const SimLane* target = task_.road->find(task_.target_lane);
-    const bool on_route = !adjacent() || target == nullptr || target->box_intrudes(box, 0.0);
+    // Merges: the target lane's vehicles lead once the ego has committed or
+    // is in that lane; before, only its own lane counts (near an on-ramp's end
+    // the corridors overlap, and the main lane's traffic is not ahead in it).
+    const bool merging = task_.task == TaskKind::kMerge;
+    const bool on_route = !merging || phase_ == Phase::kCommitted || entered(box);
     if (on_route && find_leader(route_lane_, s_c_, 0.5 * vp.length, vehicles_, 0, 0.0, 60.0, &gap,
                                 &v_lead) != -1) {
       a = std::min(a, idm_accel(ip, v_, gap, v_lead));
     }
     if (start_lane_ != nullptr && start_lane_->box_intrudes(box, 0.0)) {
       const double s_on = start_lane_->center.project({box.x, box.y}).s;
-      if (find_leader(*start_lane_, s_on, 0.5 * vp.length, vehicles_, 0, 0.0, 60.0, &gap,
-                      &v_lead) != -1) {
+      if (find_leader(*start_lane_, s_on, 0.5 * vp.length, on_route ? vehicles_ : own_lane_, 0, 0.0,
+                      60.0, &gap, &v_lead) != -1) {
         a = std::min(a, idm_accel(ip, v_, gap, v_lead));
       }
     }
-    if (holding && s_c_ < hold + 0.5) {
+    if (holding) {
+      // Stop at the line; an ego already past it (handed over there, or
+      // aborting a commitment) stops where it is.
       IdmParams stop = ip;
       stop.min_gap = 0.5;
       stop.time_headway = 0.5;
-      a = std::min(a, idm_accel(stop, v_, hold - s_c_ + 0.5, 0.0));
+      a = std::min(a, idm_accel(stop, v_, std::max(hold - s_c_ + 0.5, kIdmMinGap), 0.0));
     }
     return a;
   }
@@ -372,147 +487,19 @@ class BuiltinPolicy final : public EgoController {
   EgoTask task_;
   SimLane route_lane_;
   const SimLane* start_lane_ = nullptr;
+  const SimLane* target_lane_ = nullptr;
   const SimLane* conflict_lane_ = nullptr;
   double conflict_point_s_ = 0.0;
-  const std::vector<AgentTrack>* tracks_ = nullptr;
   std::vector<VehicleSnapshot> vehicles_;
+  std::vector<VehicleSnapshot> own_lane_;  // vehicles_ without the target lane's
+  LaneGaps lane_;
+  std::vector<Arrival> arrivals_;  // nearest to the conflict first
   Phase phase_ = Phase::kApproach;
-  double probe_t0_ = -kInf, backoff_t0_ = -kInf;
   double d_ref_ = 0.0;
-  bool seek_behind_ = false;  // set by gaps_ok (adjacent merge)
-  double seek_v_ = 0.0;
   double s_c_ = 0.0, v_ = 0.0, time_ = 0.0;
 };
 
 }  // namespace
-
-std::string_view to_string(PolicyKind kind) {
-  switch (kind) {
-    case PolicyKind::kLaneFollow:
-      return "lane-follow";
-    case PolicyKind::kGapAccept:
-      return "gap-accept";
-    case PolicyKind::kProbe:
-      return "probe";
-    case PolicyKind::kWait:
-      return "wait";
-    case PolicyKind::kRandom:
-      return "random";
-  }
-  return "unknown";
-}
-
-std::optional<PolicyKind> parse_policy_kind(std::string_view name) {
-  for (auto k : {PolicyKind::kLaneFollow, PolicyKind::kGapAccept, PolicyKind::kProbe,
-                 PolicyKind::kWait, PolicyKind::kRandom}) {
-    if (to_string(k) == name) return k;
-  }
-  return std::nullopt;
-}
-
-bool is_agent_independent(PolicyKind kind) {
-  return kind == PolicyKind::kRandom || kind == PolicyKind::kLaneFollow;
-}
-
-Status PolicyOptions::validate() const {
-  const struct {
-    const char* name;
-    double v;
-    bool strict;
-  } f[] = {{"min_lookahead", min_lookahead, true},
-           {"lookahead_time", lookahead_time, false},
-           {"lateral_rate", lateral_rate, true},
-           {"max_lateral_accel", max_lateral_accel, true},
-           {"speed_scale", speed_scale, true},
-           {"time_headway", time_headway, false},
-           {"min_gap", min_gap, false},
-           {"accel", accel, true},
-           {"decel", decel, true},
-           {"critical_gap", critical_gap, false},
-           {"indicate_offset", indicate_offset, false},
-           {"probe_start", probe_start, false},
-           {"probe_duration", probe_duration, true},
-           {"nudge", nudge, false},
-           {"creep_speed", creep_speed, true},
-           {"creep_distance", creep_distance, false},
-           {"probe_critical_gap", probe_critical_gap, false},
-           {"yield_detect_decel", yield_detect_decel, true},
-           {"commit_time", commit_time, false}};
-  for (const auto& x : f) {
-    if (!std::isfinite(x.v) || (x.strict ? x.v <= 0.0 : x.v < 0.0)) {
-      return Status::format(StatusCode::kInvalidOption, "policy.%s = %g: must be %s", x.name, x.v,
-                            x.strict ? "> 0" : ">= 0");
-    }
-  }
-  if (speed_scale > 2.0)
-    return Status::format(StatusCode::kInvalidOption, "policy.speed_scale = %g: must be <= 2",
-                          speed_scale);
-  if (nudges < 0 || nudges > 4)
-    return Status::format(StatusCode::kInvalidOption, "policy.nudges = %d: must be in [0, 4]",
-                          nudges);
-  return Status::ok();
-}
-
-PolicyOptions default_policy_options(PolicyKind kind) {
-  PolicyOptions o;
-  if (kind == PolicyKind::kWait) o.critical_gap = 3.5;
-  return o;
-}
-
-PolicyOptions draw_policy_options(PolicyKind kind, double time_limit, Rng& rng) {
-  PolicyOptions o = default_policy_options(kind);
-  // Every policy draws the same number of values in the same order, so the
-  // stream position after this call does not depend on the policy.
-  o.speed_scale = rng.uniform(0.7, 1.25);
-  o.accel = rng.uniform(1.2, 2.8);
-  o.time_headway = rng.uniform(0.8, 1.6);
-  o.lateral_rate = rng.uniform(0.5, 1.4);
-  const double cg = rng.uniform(1.0, 2.5);
-  const double cg_wait = rng.uniform(3.0, 5.0);
-  o.critical_gap = kind == PolicyKind::kWait ? cg_wait : cg;
-  o.indicate_offset = rng.uniform(0.15, 0.4);
-  o.probe_start = rng.uniform(0.0, 0.5 * time_limit);
-  o.probe_duration = rng.uniform(1.5, 4.0);
-  o.nudge = rng.uniform(0.4, 1.4);
-  o.creep_speed = rng.uniform(0.8, 2.5);
-  o.creep_distance = rng.uniform(0.5, 3.0);
-  o.probe_critical_gap = rng.uniform(0.5, 1.2);
-  o.commit_time = rng.uniform(0.0, 0.75 * time_limit);
-  o.nudges = static_cast<int>(rng.index(4));  // 0..3
-  for (int i = 0; i < 4; ++i) {
-    o.nudge_time[i] = rng.uniform(0.0, o.commit_time);
-    o.nudge_duration[i] = rng.uniform(0.5, 2.5);
-    o.nudge_amount[i] = rng.uniform(0.2, 1.4);
-  }
-  if (kind != PolicyKind::kRandom) o.nudges = 0;
-  return o;
-}
-
-EgoTask make_ego_task(const Scenario& sc, const Road* road, const Map* map) {
-  EgoTask t;
-  t.kind = sc.config.kind;
-  t.task = sc.task;
-  t.road = road;
-  t.map = map;
-  t.route = sc.ego_route;
-  t.target_speed = sc.config.ego.target_speed;
-  t.start_lane = sc.ego_start_lane;
-  t.target_lane = sc.target_lane;
-  t.conflict_lane = sc.conflict_lane;
-  t.lane_width = sc.config.geometry.lane_width;
-  t.start_offset = sc.start_offset;
-  t.conflict_s = sc.conflict_s;
-  t.hold_s = sc.hold_s;
-  t.clear_s = sc.clear_s;
-  t.lane_end_s = sc.lane_end_s;
-  t.merge_s = sc.merge_s;
-  t.conflict_point = sc.ego_route.point_at(sc.conflict_s);
-  t.barriers = sc.barriers;
-  t.vehicle = sc.vehicle;
-  t.dt = 0.1;
-  t.time_limit = sc.config.time_limit;
-  return t;
-}
 
 std::unique_ptr<EgoController> make_policy(PolicyKind kind, const PolicyOptions& options) {
   return std::make_unique<BuiltinPolicy>(kind, options);

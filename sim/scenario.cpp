@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <string>
 
 #include "aimppi/sim/random.hpp"
 
@@ -61,18 +63,24 @@ double first_clear(const Path& route, const VehicleParams& vp, const SimLane& la
 }
 
 AgentParams draw_agent(Rng& rng, const AgentRanges& r) {
+  double v[std::size(kAgentFields)];
+  for (std::size_t i = 0; i < std::size(kAgentFields); ++i)
+    v[i] = draw(rng, r.*kAgentFields[i].member);
   AgentParams p;
-  p.idm.desired_speed = draw(rng, r.desired_speed);
-  p.idm.time_headway = draw(rng, r.time_headway);
-  p.idm.min_gap = draw(rng, r.min_gap);
-  p.idm.max_accel = draw(rng, r.max_accel);
-  p.idm.comfortable_decel = draw(rng, r.comfortable_decel);
-  p.yield_decel = draw(rng, r.yield_decel);
-  p.max_decel = draw(rng, r.max_decel);
-  p.reaction_time = draw(rng, r.reaction_time);
-  p.cooperativeness = draw(rng, r.cooperativeness);
-  p.length = draw(rng, r.length);
-  p.width = draw(rng, r.width);
+  p.idm.desired_speed = v[0];
+  p.idm.time_headway = v[1];
+  p.idm.min_gap = v[2];
+  p.idm.max_accel = v[3];
+  p.idm.comfortable_decel = v[4];
+  p.cooperativeness = v[5];
+  p.response_threshold = v[6];
+  p.intent_reaction_time = v[7];
+  p.perception_time = v[8];
+  p.yield_decel = v[9];
+  p.cut_in_decel = v[10];
+  p.max_decel = v[11];
+  p.length = v[12];
+  p.width = v[13];
   return p;
 }
 
@@ -135,11 +143,13 @@ void build_adjacent(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
   // A waiting ego stops well before the lane end: changing lanes from
   // standstill takes some 10 m of travel.
   sc->hold_s = sc->lane_end_s - 12.0;
+  sc->edge_s = sc->lane_end_s;
+  sc->entry_s = 0.0;
   sc->clear_s = sc->lane_end_s;
   sc->ego_nominal_arrival = (x_end - x_center) / nominal_speed(c.ego);
   const double s_ego_center = sc->ego_route.project({x_center, 0.0}).s;
   place_platoon(rng, c, sc->road.lanes[0], s_ego_center + draw(rng, c.traffic.lead_offset), sc);
-  for (auto& a : sc->agents) a.conflict = EgoConflict{ConflictKind::kLateral, 0.0, 0.0};
+  for (auto& a : sc->agents) a.conflict = EgoConflict{ConflictKind::kLateral, 0.0, 0.0, 0.0};
 }
 
 void build_onramp(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
@@ -174,9 +184,11 @@ void build_onramp(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
   const double off = vp.center_offset();
   sc->ego_start =
       EgoState{pc.x - off * std::cos(h0), pc.y - off * std::sin(h0), h0, c.ego.initial_speed, 0.0};
-  const double s_in =
-      first_intrusion(sc->ego_route, vp, sc->road.lanes[0], s_center0, ramp_total + 5.0, 0.5);
-  sc->hold_s = std::isnan(s_in) ? ramp_total - vp.length : s_in - 0.5;
+  const double entry = first_intrusion(sc->ego_route, vp, sc->road.lanes[0], s_center0 - 60.0,
+                                       ramp_total + 5.0, 0.0);
+  sc->entry_s = std::isnan(entry) ? ramp_total : entry;
+  sc->edge_s = sc->entry_s - c.geometry.edge_distance;
+  sc->hold_s = sc->entry_s - c.geometry.hold_distance;
   sc->clear_s = ramp_total;
   sc->ego_nominal_arrival = c.geometry.ramp_length / nominal_speed(c.ego);
   // The front-most main-lane vehicle reaches the merge point arrival_offset
@@ -190,7 +202,7 @@ void build_onramp(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
                        0.5 * sc->agents.front().params.length;
   for (auto& a : sc->agents) {
     a.s0 += shift;
-    a.conflict = EgoConflict{ConflictKind::kMerge, merge_main, sc->conflict_s};
+    a.conflict = EgoConflict{ConflictKind::kMerge, merge_main, sc->conflict_s, sc->entry_s};
   }
 }
 
@@ -240,10 +252,15 @@ Status build_left_turn(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
                           "oncoming lane",
                           c.geometry.approach_length);
   }
-  const double s_in = first_intrusion(
-      sc->ego_route, vp, oncoming, std::min(s_center0, s_stop_center), sc->conflict_s + 1.0, 0.5);
-  sc->hold_s = std::isnan(s_in) ? s_stop_center
-                                : std::max(s_center0, std::min(s_in - 0.5, s_stop_center + 2.0));
+  const double entry =
+      first_intrusion(sc->ego_route, vp, oncoming, std::min(s_center0, s_stop_center) - 60.0,
+                      sc->conflict_s + 1.0, 0.0);
+  sc->entry_s = std::isnan(entry) ? sc->conflict_s : entry;
+  sc->edge_s = sc->entry_s - c.geometry.edge_distance;
+  // A waiting ego holds hold_distance before the entry, no farther than 2 m
+  // past the stop line; an ego that starts past that point waits where it starts.
+  const double hold = std::min(sc->entry_s - c.geometry.hold_distance, s_stop_center + 2.0);
+  sc->hold_s = std::max(s_center0, hold);
   const double s_clr =
       first_clear(sc->ego_route, vp, oncoming, sc->conflict_s, sc->conflict_s + 30.0);
   sc->clear_s = std::isnan(s_clr) ? sc->conflict_s + vp.length : s_clr;
@@ -258,12 +275,29 @@ Status build_left_turn(const ScenarioConfig& c, Rng& rng, Scenario* sc) {
                        0.5 * sc->agents.front().params.length;
   for (auto& a : sc->agents) {
     a.s0 += shift;
-    a.conflict = EgoConflict{ConflictKind::kCross, s_conf_agent, sc->conflict_s};
+    a.conflict = EgoConflict{ConflictKind::kCross, s_conf_agent, sc->conflict_s, sc->entry_s};
   }
   return Status::ok();
 }
 
 }  // namespace
+
+const AgentField kAgentFields[14] = {
+    {"desired_speed", &AgentRanges::desired_speed, 0.0, 40.0, true, "m/s"},
+    {"time_headway", &AgentRanges::time_headway, 0.0, 5.0, false, "s"},
+    {"min_gap", &AgentRanges::min_gap, 0.0, 10.0, false, "m"},
+    {"max_accel", &AgentRanges::max_accel, 0.0, 6.0, true, "m/s^2"},
+    {"comfortable_decel", &AgentRanges::comfortable_decel, 0.0, 6.0, true, "m/s^2"},
+    {"cooperativeness", &AgentRanges::cooperativeness, 0.0, 1.0, false, ""},
+    {"response_threshold", &AgentRanges::response_threshold, 0.0, 1.0, false, ""},
+    {"intent_reaction_time", &AgentRanges::intent_reaction_time, 0.0, 2.0, false, "s"},
+    {"perception_time", &AgentRanges::perception_time, 0.0, 2.0, false, "s"},
+    {"yield_decel", &AgentRanges::yield_decel, 0.0, 10.0, true, "m/s^2"},
+    {"cut_in_decel", &AgentRanges::cut_in_decel, 0.0, 12.0, true, "m/s^2"},
+    {"max_decel", &AgentRanges::max_decel, 0.0, 12.0, true, "m/s^2"},
+    {"length", &AgentRanges::length, 2.0, 20.0, false, "m"},
+    {"width", &AgentRanges::width, 1.0, 3.5, false, "m"},
+};
 
 std::string_view to_string(ScenarioKind kind) {
   switch (kind) {
@@ -298,6 +332,15 @@ Status ScenarioConfig::validate() const {
   if (!(s = check_value("geometry.ramp_radius", g.ramp_radius, 10.0, 200.0))) return s;
   if (!(s = check_value("geometry.approach_length", g.approach_length, -20.0, 150.0))) return s;
   if (!(s = check_value("geometry.turn_radius", g.turn_radius, 1.5 * g.lane_width, 40.0))) return s;
+  if (!(s = check_value("geometry.hold_distance", g.hold_distance, 0.0, 50.0))) return s;
+  if (!(s = check_value("geometry.edge_distance", g.edge_distance, 0.0, 20.0))) return s;
+  if (!(g.hold_distance > model.intent_distance && g.edge_distance < model.intent_distance)) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "geometry.hold_distance = %g, edge_distance = %g: must lie above and "
+                          "below model.intent_distance = %g (a waiting ego gives no cue, one "
+                          "pulled up at the edge does)",
+                          g.hold_distance, g.edge_distance, model.intent_distance);
+  }
   if (kind == ScenarioKind::kOnrampMerge &&
       g.ramp_radius * g.ramp_angle * kPi / 180.0 > g.ramp_length) {
     return Status::format(StatusCode::kInvalidOption,
@@ -313,44 +356,49 @@ Status ScenarioConfig::validate() const {
   if (!(s = check_range("traffic.lead_offset", t.lead_offset, -100.0, 100.0))) return s;
   if (!(s = check_range("traffic.arrival_offset", t.arrival_offset, -10.0, 10.0))) return s;
   if (!(s = check_range("traffic.initial_speed_ratio", t.initial_speed_ratio, 0.0, 1.5))) return s;
-  if (!(s = check_range("agents.desired_speed", a.desired_speed, 0.0, 40.0, true))) return s;
-  if (!(s = check_range("agents.time_headway", a.time_headway, 0.0, 5.0))) return s;
-  if (!(s = check_range("agents.min_gap", a.min_gap, 0.0, 10.0))) return s;
-  if (!(s = check_range("agents.max_accel", a.max_accel, 0.0, 6.0, true))) return s;
-  if (!(s = check_range("agents.comfortable_decel", a.comfortable_decel, 0.0, 6.0, true))) return s;
-  if (!(s = check_range("agents.yield_decel", a.yield_decel, 0.0, 10.0, true))) return s;
-  if (!(s = check_range("agents.max_decel", a.max_decel, 0.0, 12.0, true))) return s;
-  if (!(s = check_range("agents.reaction_time", a.reaction_time, 0.0, 2.0))) return s;
-  if (!(s = check_range("agents.cooperativeness", a.cooperativeness, 0.0, 1.0))) return s;
-  if (!(s = check_range("agents.length", a.length, 2.0, 20.0))) return s;
-  if (!(s = check_range("agents.width", a.width, 1.0, 3.5))) return s;
+  if (!(s = model.validate())) return s;
+  for (const AgentField& f : kAgentFields) {
+    const std::string name = std::string("agents.") + f.name;
+    if (!(s = check_range(name.c_str(), a.*f.member, f.lo, f.hi, f.open_lo))) return s;
+  }
   if (!(s = check_value("ego.initial_speed", ego.initial_speed, 0.0, 20.0))) return s;
-  if (!(s = check_value("ego.target_speed", ego.target_speed, 0.0, 25.0, true))) return s;
-  return model.validate();
+  return check_value("ego.target_speed", ego.target_speed, 0.0, 25.0, true);
 }
 
 ScenarioConfig default_config(ScenarioKind kind) {
+  // Contested by design (docs/simulator.md, section 4): dense target-lane
+  // traffic in which a gap safe under constant-velocity prediction rarely
+  // opens in time unless a driver yields.
   ScenarioConfig c;
   c.kind = kind;
+  c.time_limit = 20.0;
+  c.traffic.initial_speed_ratio = {0.9, 1.0};
+  c.ego.initial_speed = 4.0;
   switch (kind) {
     case ScenarioKind::kAdjacentMerge:
-      break;  // the struct defaults are the adjacent-merge family's
+      c.geometry.ego_lane_length = 60.0;
+      c.traffic.count = 12;
+      c.traffic.gap = {4.0, 9.0};
+      c.traffic.lead_offset = {-2.0, 8.0};
+      c.agents.desired_speed = {6.5, 8.0};
+      c.agents.time_headway = {0.8, 1.4};
+      c.ego.target_speed = 4.5;
+      break;
     case ScenarioKind::kOnrampMerge:
-      c.time_limit = 20.0;
-      c.traffic.count = 2;
-      c.traffic.gap = {10.0, 20.0};
-      c.traffic.arrival_offset = {-1.0, 1.0};
-      c.agents.desired_speed = {6.0, 9.0};
-      c.ego.initial_speed = 4.0;
-      c.ego.target_speed = 7.0;
+      c.traffic.count = 10;
+      c.traffic.gap = {4.0, 9.0};
+      c.traffic.arrival_offset = {-4.0, -1.5};
+      c.agents.desired_speed = {8.0, 10.0};
+      c.agents.time_headway = {0.5, 0.9};
+      c.agents.min_gap = {1.0, 2.0};
+      c.ego.target_speed = 5.0;
       break;
     case ScenarioKind::kLeftTurn:
-      c.time_limit = 20.0;
-      c.traffic.count = 3;
-      c.traffic.gap = {10.0, 20.0};
-      c.traffic.arrival_offset = {-1.0, 1.5};
-      c.agents.desired_speed = {7.0, 10.0};
-      c.ego.initial_speed = 4.0;
+      c.geometry.approach_length = 15.0;
+      c.traffic.count = 9;
+      c.traffic.gap = {10.0, 25.0};
+      c.traffic.arrival_offset = {-2.0, 0.0};
+      c.agents.desired_speed = {8.0, 10.0};
       c.ego.target_speed = 6.0;
       break;
   }
@@ -364,6 +412,17 @@ std::vector<ScenarioConfig> standard_runs(ScenarioKind kind, std::uint64_t base_
     c.seed = base_seed + static_cast<std::uint64_t>(i);
     const double coop = runs > 1 ? 1.0 - static_cast<double>(i) / (runs - 1) : 1.0;
     c.agents.cooperativeness = {coop, coop};
+    out.push_back(c);
+  }
+  return out;
+}
+
+std::vector<ScenarioConfig> drawn_runs(const ScenarioConfig& base, std::uint64_t base_seed,
+                                       int runs) {
+  std::vector<ScenarioConfig> out;
+  for (int i = 0; i < runs; ++i) {
+    ScenarioConfig c = base;
+    c.seed = base_seed + static_cast<std::uint64_t>(i);
     out.push_back(c);
   }
   return out;

@@ -95,9 +95,10 @@ Status parse_into(const json& root, ScenarioConfig* c) {
   AIMPPI_TRY(read_object(root, "geometry", &o));
   if (o) {
     const std::string p = "geometry.";
-    AIMPPI_TRY(check_known(*o, p,
-                           {"lane_width", "ego_lane_length", "ramp_length", "ramp_angle",
-                            "ramp_radius", "approach_length", "turn_radius"}));
+    AIMPPI_TRY(
+        check_known(*o, p,
+                    {"lane_width", "ego_lane_length", "ramp_length", "ramp_angle", "ramp_radius",
+                     "approach_length", "turn_radius", "hold_distance", "edge_distance"}));
     auto& g = c->geometry;
     AIMPPI_TRY(read_number(*o, p, "lane_width", &g.lane_width));
     AIMPPI_TRY(read_number(*o, p, "ego_lane_length", &g.ego_lane_length));
@@ -106,6 +107,8 @@ Status parse_into(const json& root, ScenarioConfig* c) {
     AIMPPI_TRY(read_number(*o, p, "ramp_radius", &g.ramp_radius));
     AIMPPI_TRY(read_number(*o, p, "approach_length", &g.approach_length));
     AIMPPI_TRY(read_number(*o, p, "turn_radius", &g.turn_radius));
+    AIMPPI_TRY(read_number(*o, p, "hold_distance", &g.hold_distance));
+    AIMPPI_TRY(read_number(*o, p, "edge_distance", &g.edge_distance));
   }
   AIMPPI_TRY(read_object(root, "traffic", &o));
   if (o) {
@@ -122,22 +125,15 @@ Status parse_into(const json& root, ScenarioConfig* c) {
   AIMPPI_TRY(read_object(root, "agents", &o));
   if (o) {
     const std::string p = "agents.";
-    AIMPPI_TRY(check_known(
-        *o, p,
-        {"desired_speed", "time_headway", "min_gap", "max_accel", "comfortable_decel",
-         "yield_decel", "max_decel", "reaction_time", "cooperativeness", "length", "width"}));
-    auto& a = c->agents;
-    AIMPPI_TRY(read_range(*o, p, "desired_speed", &a.desired_speed));
-    AIMPPI_TRY(read_range(*o, p, "time_headway", &a.time_headway));
-    AIMPPI_TRY(read_range(*o, p, "min_gap", &a.min_gap));
-    AIMPPI_TRY(read_range(*o, p, "max_accel", &a.max_accel));
-    AIMPPI_TRY(read_range(*o, p, "comfortable_decel", &a.comfortable_decel));
-    AIMPPI_TRY(read_range(*o, p, "yield_decel", &a.yield_decel));
-    AIMPPI_TRY(read_range(*o, p, "max_decel", &a.max_decel));
-    AIMPPI_TRY(read_range(*o, p, "reaction_time", &a.reaction_time));
-    AIMPPI_TRY(read_range(*o, p, "cooperativeness", &a.cooperativeness));
-    AIMPPI_TRY(read_range(*o, p, "length", &a.length));
-    AIMPPI_TRY(read_range(*o, p, "width", &a.width));
+    for (auto it = o->begin(); it != o->end(); ++it) {
+      const AgentField* f = nullptr;
+      for (const AgentField& x : kAgentFields) f = it.key() == x.name ? &x : f;
+      if (f == nullptr) {
+        return Status::format(StatusCode::kInvalidInput, "scenario JSON: unknown field '%s%s'",
+                              p.c_str(), it.key().c_str());
+      }
+      AIMPPI_TRY(read_range(*o, p, f->name, &(c->agents.*f->member)));
+    }
   }
   AIMPPI_TRY(read_object(root, "ego", &o));
   if (o) {
@@ -149,24 +145,15 @@ Status parse_into(const json& root, ScenarioConfig* c) {
   AIMPPI_TRY(read_object(root, "model", &o));
   if (o) {
     const std::string p = "model.";
-    AIMPPI_TRY(check_known(
-        *o, p,
-        {"lateral_intrusion", "attention_distance", "intent_gap", "intent_lateral_speed",
-         "lateral_speed_floor", "speed_floor", "yield_hysteresis", "block_threshold",
-         "block_headway_scale", "cross_clearance", "perception_range", "merger_accel"}));
-    auto& m = c->model;
-    AIMPPI_TRY(read_number(*o, p, "lateral_intrusion", &m.lateral_intrusion));
-    AIMPPI_TRY(read_number(*o, p, "attention_distance", &m.attention_distance));
-    AIMPPI_TRY(read_number(*o, p, "intent_gap", &m.intent_gap));
-    AIMPPI_TRY(read_number(*o, p, "intent_lateral_speed", &m.intent_lateral_speed));
-    AIMPPI_TRY(read_number(*o, p, "lateral_speed_floor", &m.lateral_speed_floor));
-    AIMPPI_TRY(read_number(*o, p, "speed_floor", &m.speed_floor));
-    AIMPPI_TRY(read_number(*o, p, "yield_hysteresis", &m.yield_hysteresis));
-    AIMPPI_TRY(read_number(*o, p, "block_threshold", &m.block_threshold));
-    AIMPPI_TRY(read_number(*o, p, "block_headway_scale", &m.block_headway_scale));
-    AIMPPI_TRY(read_number(*o, p, "cross_clearance", &m.cross_clearance));
-    AIMPPI_TRY(read_number(*o, p, "perception_range", &m.perception_range));
-    AIMPPI_TRY(read_number(*o, p, "merger_accel", &m.merger_accel));
+    for (auto it = o->begin(); it != o->end(); ++it) {
+      const ModelField* f = nullptr;
+      for (const ModelField& x : kModelFields) f = it.key() == x.name ? &x : f;
+      if (f == nullptr) {
+        return Status::format(StatusCode::kInvalidInput, "scenario JSON: unknown field '%s%s'",
+                              p.c_str(), it.key().c_str());
+      }
+      AIMPPI_TRY(read_number(*o, p, f->name, &(c->model.*f->member)));
+    }
   }
   return Status::ok();
 }
@@ -232,42 +219,22 @@ std::string scenario_to_json(const ScenarioConfig& c) {
   j["seed"] = c.seed;
   j["time_limit"] = c.time_limit;
   const auto& g = c.geometry;
-  j["geometry"] = {{"lane_width", g.lane_width},   {"ego_lane_length", g.ego_lane_length},
-                   {"ramp_length", g.ramp_length}, {"ramp_angle", g.ramp_angle},
-                   {"ramp_radius", g.ramp_radius}, {"approach_length", g.approach_length},
-                   {"turn_radius", g.turn_radius}};
+  j["geometry"] = {{"lane_width", g.lane_width},      {"ego_lane_length", g.ego_lane_length},
+                   {"ramp_length", g.ramp_length},    {"ramp_angle", g.ramp_angle},
+                   {"ramp_radius", g.ramp_radius},    {"approach_length", g.approach_length},
+                   {"turn_radius", g.turn_radius},    {"hold_distance", g.hold_distance},
+                   {"edge_distance", g.edge_distance}};
   const auto& t = c.traffic;
   j["traffic"] = {{"count", t.count},
                   {"gap", range_json(t.gap)},
                   {"lead_offset", range_json(t.lead_offset)},
                   {"arrival_offset", range_json(t.arrival_offset)},
                   {"initial_speed_ratio", range_json(t.initial_speed_ratio)}};
-  const auto& a = c.agents;
-  j["agents"] = {{"desired_speed", range_json(a.desired_speed)},
-                 {"time_headway", range_json(a.time_headway)},
-                 {"min_gap", range_json(a.min_gap)},
-                 {"max_accel", range_json(a.max_accel)},
-                 {"comfortable_decel", range_json(a.comfortable_decel)},
-                 {"yield_decel", range_json(a.yield_decel)},
-                 {"max_decel", range_json(a.max_decel)},
-                 {"reaction_time", range_json(a.reaction_time)},
-                 {"cooperativeness", range_json(a.cooperativeness)},
-                 {"length", range_json(a.length)},
-                 {"width", range_json(a.width)}};
+  j["agents"] = json::object();
+  for (const AgentField& f : kAgentFields) j["agents"][f.name] = range_json(c.agents.*f.member);
   j["ego"] = {{"initial_speed", c.ego.initial_speed}, {"target_speed", c.ego.target_speed}};
-  const auto& m = c.model;
-  j["model"] = {{"lateral_intrusion", m.lateral_intrusion},
-                {"attention_distance", m.attention_distance},
-                {"intent_gap", m.intent_gap},
-                {"intent_lateral_speed", m.intent_lateral_speed},
-                {"lateral_speed_floor", m.lateral_speed_floor},
-                {"speed_floor", m.speed_floor},
-                {"yield_hysteresis", m.yield_hysteresis},
-                {"block_threshold", m.block_threshold},
-                {"block_headway_scale", m.block_headway_scale},
-                {"cross_clearance", m.cross_clearance},
-                {"perception_range", m.perception_range},
-                {"merger_accel", m.merger_accel}};
+  j["model"] = json::object();
+  for (const ModelField& f : kModelFields) j["model"][f.name] = c.model.*f.member;
   return j.dump(2);
 }
 

@@ -19,6 +19,22 @@ AgentPose agent_pose(const SimLane& lane, const AgentState& st) {
   return AgentPose{p.x, p.y, lane.center.heading_at(st.s), st.v};
 }
 
+// The ego as an agent's intent rule sees it at step k, `delay` steps late
+// (the first recorded state before t = 0).
+EgoView ego_view(const Scenario& sc, const EpisodeLog& log, int k, int delay) {
+  const std::size_t now = static_cast<std::size_t>(std::max(k - delay, 0));
+  const std::size_t before = static_cast<std::size_t>(std::max(k - delay - 3, 0));
+  const EgoState& seen = log.ego[now];
+  EgoView view;
+  view.box = ego_box(sc.vehicle, seen);
+  view.box_before = ego_box(sc.vehicle, log.ego[before]);
+  view.speed = seen.speed;
+  view.accel = now > before ? (seen.speed - log.ego[before].speed) / ((now - before) * kDt) : 0.0;
+  view.route_s = sc.ego_route.project({view.box.x, view.box.y}).s;
+  view.cleared = conflict_cleared(sc, seen);
+  return view;
+}
+
 }  // namespace
 
 std::string_view to_string(Termination t) {
@@ -46,6 +62,14 @@ Status RunOptions::validate() const {
   if (!(post_collision_time >= 0.0 && post_collision_time <= 10.0))
     return Status::format(StatusCode::kInvalidOption,
                           "run.post_collision_time = %g: must be in [0, 10]", post_collision_time);
+  for (const auto& o : coop_overrides) {
+    if (o.step < 0 || !(o.cooperativeness >= 0.0 && o.cooperativeness <= 1.0)) {
+      return Status::format(StatusCode::kInvalidOption,
+                            "run.coop_overrides: agent %d at step %d, c = %g: the step must be "
+                            ">= 0 and c in [0, 1]",
+                            o.agent_id, o.step, o.cooperativeness);
+    }
+  }
   return Status::ok();
 }
 
@@ -112,6 +136,16 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
     log.agent_ids.push_back(a.id);
     log.agent_params.push_back(a.params);
   }
+  std::vector<AgentParams> params = log.agent_params;  // in effect (after interventions)
+  for (const auto& o : options.coop_overrides) {
+    const bool known = std::any_of(sc.agents.begin(), sc.agents.end(),
+                                   [&](const AgentSpec& a) { return a.id == o.agent_id; });
+    if (!known) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "run.coop_overrides: agent %d is not in the scenario", o.agent_id);
+    }
+  }
+  log.coop_overrides = options.coop_overrides;
   log.report_channels = controller.report_channels();
   log.plan_points = controller.plan_points();
   const std::size_t channels = log.report_channels.size();
@@ -119,7 +153,11 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
   const double nan = std::numeric_limits<double>::quiet_NaN();
 
   std::vector<AgentState> agents(n);
-  for (int i = 0; i < n; ++i) agents[i] = AgentState{sc.agents[i].s0, sc.agents[i].v0, 0.0};
+  for (int i = 0; i < n; ++i) {
+    agents[i] = AgentState{};
+    agents[i].s = sc.agents[i].s0;
+    agents[i].v = sc.agents[i].v0;
+  }
   EgoState ego = sc.ego_start;
 
   const int max_steps = static_cast<int>(std::llround(sc.config.time_limit / kDt));
@@ -135,7 +173,8 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
     tracks[i].length = sc.agents[i].params.length;
     tracks[i].width = sc.agents[i].params.width;
   }
-  std::vector<VehicleSnapshot> vehicles;
+  std::vector<VehicleSnapshot> others;
+  std::vector<double> s_history, v_history;  // K*N: each agent's arc length and speed per step
   std::vector<AgentDecision> decisions(n);
   int in_lane_run = 0;
   int done_detected = -1;
@@ -144,7 +183,11 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
     // Record the state at k.
     log.time.push_back(k * kDt);
     log.ego.push_back(ego);
-    for (int i = 0; i < n; ++i) log.agents.push_back(agent_pose(*lanes[i], agents[i]));
+    for (int i = 0; i < n; ++i) {
+      log.agents.push_back(agent_pose(*lanes[i], agents[i]));
+      s_history.push_back(agents[i].s);
+      v_history.push_back(agents[i].v);
+    }
     log.num_steps = k + 1;
 
     // Collision at k?
@@ -186,8 +229,10 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
       log.control.push_back(Control{});
       log.reports.insert(log.reports.end(), channels, nan);
       log.plans.insert(log.plans.end(), plan_points, Point2{nan, nan});
-      for (int i = 0; i < n; ++i)
+      for (int i = 0; i < n; ++i) {
         log.agent_mode.push_back(static_cast<std::uint8_t>(agents[i].mode));
+        log.agent_cue.push_back(0);
+      }
       break;
     }
 
@@ -235,33 +280,39 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
       log.plans.push_back(p < report.plan.size() ? report.plan[p] : Point2{nan, nan});
     }
 
-    // Agents decide from the state at k.
-    vehicles.clear();
-    vehicles.push_back({0, eb, ego.speed});
+    // Agents decide from the state at k (after this step's interventions).
+    for (const auto& o : options.coop_overrides) {
+      if (o.step != k) continue;
+      for (int i = 0; i < n; ++i) {
+        if (sc.agents[i].id == o.agent_id) params[i].cooperativeness = o.cooperativeness;
+      }
+    }
+    others.clear();
     for (int i = 0; i < n; ++i) {
       const AgentPose& p = log.agent(k, i);
-      vehicles.push_back(
+      others.push_back(
           {sc.agents[i].id,
            Box{p.x, p.y, p.heading, sc.agents[i].params.length, sc.agents[i].params.width},
            p.speed});
     }
     for (std::size_t b = 0; b < sc.barriers.size(); ++b) {
-      vehicles.push_back({kBarrierId0 - static_cast<std::int32_t>(b), sc.barriers[b], 0.0});
+      others.push_back({kBarrierId0 - static_cast<std::int32_t>(b), sc.barriers[b], 0.0});
     }
+    EgoPerception perceived;
+    perceived.now = VehicleSnapshot{0, eb, ego.speed};
+    perceived.view = ego_view(sc, log, k, 0);
     for (int i = 0; i < n; ++i) {
-      const AgentParams& ap = sc.agents[i].params;
-      const int delay = static_cast<int>(std::llround(ap.reaction_time / kDt));
-      const EgoState& seen = log.ego[static_cast<std::size_t>(std::max(k - delay, 0))];
-      const EgoState& before = log.ego[static_cast<std::size_t>(std::max(k - delay - 3, 0))];
-      EgoView view;
-      view.box = ego_box(sc.vehicle, seen);
-      view.box_before = ego_box(sc.vehicle, before);
-      view.speed = seen.speed;
-      view.route_s = sc.ego_route.project({view.box.x, view.box.y}).s;
-      view.cleared = conflict_cleared(sc, seen);
-      decisions[i] = decide_agent(*lanes[i], ap, agents[i], sc.config.model, vehicles,
-                                  sc.agents[i].id, 0, &view, sc.agents[i].conflict);
+      const AgentParams& ap = params[i];
+      const int delay = static_cast<int>(std::llround(ap.intent_reaction_time / kDt));
+      const std::size_t then = static_cast<std::size_t>(std::max(k - delay, 0));
+      perceived.seen = ego_view(sc, log, k, delay);
+      perceived.self_s_seen = s_history[then * n + i];
+      perceived.self_v_seen = v_history[then * n + i];
+      decisions[i] = decide_agent(*lanes[i], ap, agents[i], sc.config.model, others,
+                                  sc.agents[i].id, &perceived, sc.agents[i].conflict, kDt);
       log.agent_mode.push_back(static_cast<std::uint8_t>(decisions[i].mode));
+      log.agent_cue.push_back(intent_cue(*lanes[i], sc.config.model, perceived.view,
+                                         sc.agents[i].conflict, agents[i].s, 0.5 * ap.length));
     }
 
     // Everyone moves to k+1.
@@ -286,6 +337,9 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
         st.v = v1;
       }
       st.mode = decisions[i].mode;
+      st.ego_ahead_steps = decisions[i].ego_ahead_steps;
+      st.cue_off_steps = decisions[i].cue_off_steps;
+      st.yielding = decisions[i].yielding;
     }
   }
   *out = std::move(log);

@@ -5,7 +5,7 @@
         [-- extra run options]
 
 One oncoming car at 9 m/s; seed 7; every combination of its braking limit
-(2 m/s^2, or the scenario default 6-8), the ego's approach (12 or 25 m), the
+for the ego cutting in (2 m/s^2, or the scenario default 2-4), the ego's approach (12 or 25 m), the
 ego's initial speed (2 or 4 m/s), the car's arrival at the conflict relative
 to the ego's nominal arrival (-1, -0.5, 0, 0.5 s) and its cooperativeness
 (0 or 1). Prints one line per run: collision, time to clear the turn, the
@@ -58,7 +58,7 @@ def main(argv=None):
                    "agents": {"desired_speed": [9.0, 9.0]},
                    "ego": {"initial_speed": v0}, "geometry": {"approach_length": appr}}
             if brake:
-                cfg["agents"].update({"max_decel": [brake, brake], "yield_decel": [brake, brake]})
+                cfg["agents"]["cut_in_decel"] = [brake, brake]
             try:
                 m, z = run_once(a, cfg, 7, c, d)
             except RuntimeError as e:
@@ -68,7 +68,7 @@ def main(argv=None):
             t = "%.1f" % m["task_time"] if m["task_time"] is not None else "-"
             print("brake %-4s approach %2.0f m v0 %.0f off %+.1f s c %.0f: collision %d time %4s s "
                   "ego min %.2f m/s stopped %.1f s car min %.2f m/s"
-                  % (brake or "6-8", appr, v0, off, c, m["collision"], t, z["ego"][:, 3].min(),
+                  % (brake or "2-4", appr, v0, off, c, m["collision"], t, z["ego"][:, 3].min(),
                      m["max_stopped_time"], z["agents"][:, 0, 3].min()), flush=True)
     print("%d collisions in %d runs" % (collisions, runs))
     return 0
@@ -100,7 +100,7 @@ def waiting_grid(a):
                    "agents": {"desired_speed": [9.0, 9.0]},
                    "ego": {"initial_speed": 0.0}, "geometry": {"approach_length": -6.0}}
             if c == 0.0:
-                cfg["agents"].update({"max_decel": [2.0, 2.0], "yield_decel": [2.0, 2.0]})
+                cfg["agents"]["cut_in_decel"] = [2.0, 2.0]
             try:
                 m, z = run_once(a, cfg, seed, c, d)
             except RuntimeError as e:

@@ -15,3 +15,11 @@ if(TARGET aimppi_cli)
                    $<TARGET_FILE:aimppi_cli> ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(eval_smoke PROPERTIES LABELS cli TIMEOUT 1200)
 endif()
+
+# A smoke of the scripted policy panel (a few runs) and of `aimppi replay`.
+if(TARGET aimppi_cli)
+  add_test(NAME panel_smoke
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_panel.py
+                   $<TARGET_FILE:aimppi_cli> ${CMAKE_CURRENT_BINARY_DIR}/panel_smoke)
+  set_tests_properties(panel_smoke PROPERTIES LABELS cli TIMEOUT 600)
+endif()

@@ -1,7 +1,8 @@
-// The MR-IDM-like agents react to the ego: a cooperative agent (c = 1) opens a
-// gap for a merging or turning ego, a non-cooperative one (c = 0) does not,
-// in both merge scenarios and the left turn. The ego's manoeuvre is fixed
-// (independent of the agents), so any difference comes from c alone.
+// The interaction model of the agents (docs/simulator.md, section 2), rule by
+// rule on hand-built states (decide_agent, intent_cue), then in episodes:
+// the type is hidden until the ego's first cue, a cooperative driver answers
+// within its reaction time, a cut-in close in front of a non-cooperative one
+// ends in a collision, and agents never hit each other.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,22 +12,233 @@
 namespace aimppi::sim {
 namespace {
 
-// Every range fixed: the only random draws left do not matter.
-ScenarioConfig fixed_config(ScenarioKind kind, double coop) {
+constexpr double kDt = 0.1;
+
+SimLane straight_lane() {
+  SimLane lane;
+  lane.width = 3.5;
+  lane.center = Path({{0, 0}, {600, 0}});  // arc length = x
+  return lane;
+}
+
+AgentParams params(double coop, double theta = 0.5) {
+  AgentParams p;
+  p.cooperativeness = coop;
+  p.response_threshold = theta;
+  p.intent_reaction_time = 0.5;
+  p.perception_time = 0.7;
+  p.yield_decel = 1.5;
+  p.cut_in_decel = 3.0;
+  p.max_decel = 7.0;
+  return p;
+}
+
+// An ego beside the lane (lateral merge), box centre at (x, y), moving at v
+// along +x; the same picture now and "seen".
+EgoPerception lateral_ego(double x, double y, double y_before, double v) {
+  EgoPerception e;
+  e.now = VehicleSnapshot{0, Box{x, y, 0.0, 4.8, 2.0}, v};
+  e.view.box = e.now.box;
+  e.view.box_before = Box{x - 0.3 * v, y_before, 0.0, 4.8, 2.0};
+  e.view.speed = v;
+  e.seen = e.view;
+  return e;
+}
+
+AgentState state_at(double s, double v) {
+  AgentState st;
+  st.s = s;
+  st.v = v;
+  return st;
+}
+
+TEST(IntentCue, LateralIndicatingOrMovingTowardTheLane) {
+  const SimLane lane = straight_lane();
+  const EgoConflict lateral{ConflictKind::kLateral, 0.0, 0.0, 0.0};
+  const MrIdmModel m;
+  // Box edge at y = 3.5 - 1.0 = 2.5, 0.75 m from the boundary (1.75): no cue;
+  // 0.3 m nearer: within intent_gap (0.6 m).
+  EXPECT_FALSE(intent_cue(lane, m, lateral_ego(200, 3.5, 3.5, 5).view, lateral, 190, 2.4));
+  EXPECT_TRUE(intent_cue(lane, m, lateral_ego(200, 3.2, 3.2, 5).view, lateral, 190, 2.4));
+  // Moving toward the lane at 0.1 m / 0.3 s = 0.33 m/s (> 0.2): a cue.
+  EXPECT_TRUE(intent_cue(lane, m, lateral_ego(200, 3.5, 3.6, 5).view, lateral, 190, 2.4));
+  // Beyond attention_distance (40 m) along the lane: none.
+  EXPECT_FALSE(intent_cue(lane, m, lateral_ego(200, 3.2, 3.2, 5).view, lateral, 150, 2.4));
+  EgoView cleared = lateral_ego(200, 3.2, 3.2, 5).view;
+  cleared.cleared = true;
+  EXPECT_FALSE(intent_cue(lane, m, cleared, lateral, 190, 2.4));
+}
+
+TEST(IntentCue, PulledUpAtTheEdgeOrApproachingOnAPathThatReachesTheLane) {
+  const SimLane lane = straight_lane();
+  // The ego's route enters the corridor at route s 50 and meets the lane at
+  // route s 60; the agent's conflict point is at s 200 on its lane.
+  const EgoConflict cross{ConflictKind::kCross, 200.0, 60.0, 50.0};
+  const MrIdmModel m;
+  EgoView v;
+  v.box = Box{0, -20, 1.57, 4.8, 2.0};  // far from the lane: no lateral clearance cue
+  v.box_before = v.box;
+  const auto cue = [&](double route_s, double speed, double accel) {
+    v.route_s = route_s;
+    v.speed = speed;
+    v.accel = accel;
+    return intent_cue(lane, m, v, cross, 150.0, 2.4);
+  };
+  EXPECT_TRUE(cue(49.5, 0.0, 0.0));    // 0.5 m before the entry (< intent_distance 1 m)
+  EXPECT_FALSE(cue(47.0, 0.0, 0.0));   // waiting 3 m before it
+  EXPECT_TRUE(cue(40.0, 4.0, 0.0));    // 10 m away at 4 m/s: 12 m within 3 s
+  EXPECT_FALSE(cue(40.0, 4.0, -1.0));  // ... braking to stop within 8 m
+  EXPECT_FALSE(cue(40.0, 2.0, 0.0));   // 6 m within 3 s: not yet
+  EXPECT_FALSE(cue(15.0, 8.0, 0.0));   // 45 m from the conflict point (> attention_distance)
+  // The agent already past the conflict point: not its business.
+  v.route_s = 49.5;
+  EXPECT_FALSE(intent_cue(lane, m, v, cross, 199.0, 2.4));
+}
+
+// The lag agent 8 m behind an indicating ego alongside the lane: what it does
+// depends only on c against its threshold.
+AgentDecision lag_decision(double coop, double theta, const AgentState& st) {
+  const SimLane lane = straight_lane();
+  const EgoConflict lateral{ConflictKind::kLateral, 0.0, 0.0, 0.0};
+  EgoPerception e = lateral_ego(212.0, 3.2, 3.2, 5.0);
+  e.self_s_seen = st.s;
+  e.self_v_seen = st.v;
+  const std::vector<VehicleSnapshot> leader{{2, Box{235.0, 0.0, 0.0, 4.8, 2.0}, 6.0}};
+  return decide_agent(lane, params(coop, theta), st, MrIdmModel(), leader, 1, &e, lateral, kDt);
+}
+
+TEST(Response, OnlyADriverAboveItsThresholdYieldsAndItShowsAtOnce) {
+  const AgentState st = state_at(200.0, 6.0);  // front at 202.4, ego rear at 209.6
+  const AgentDecision yes = lag_decision(0.7, 0.5, st);
+  EXPECT_TRUE(yes.cued);
+  EXPECT_EQ(yes.mode, AgentMode::kYield);
+  EXPECT_TRUE(yes.yielding);
+  // The room is not open yet (7.2 m < s0 + v T = 2 + 9 m): it brakes at least
+  // at yield_decel, at most at it here (a comfortable approach suffices).
+  EXPECT_LE(yes.accel, -1.5 + 1e-9);
+  EXPECT_GE(yes.accel, -1.5 - 1e-9);
+  // The same c below another driver's threshold: no answer.
+  const AgentDecision no = lag_decision(0.7, 0.8, st);
+  EXPECT_EQ(no.mode, AgentMode::kIgnore);
+  EXPECT_FALSE(no.yielding);
+  EXPECT_GT(no.accel, -0.5);
+}
+
+TEST(Response, ACrossingDriverStopsIfItStillCanBrakingAtLeastAtItsYieldDecel) {
+  const SimLane lane = straight_lane();
+  // The conflict point 30 m ahead of the agent's front; the ego pulled up at
+  // the edge (0.5 m before entering the corridor along its route).
+  const EgoConflict cross{ConflictKind::kCross, 232.4, 60.0, 50.0};
+  EgoPerception e;
+  e.now = VehicleSnapshot{0, Box{240.0, -8.0, 1.57, 4.8, 2.0}, 0.0};
+  e.view.box = e.now.box;
+  e.view.box_before = e.now.box;
+  e.view.route_s = 49.5;
+  e.seen = e.view;
+  e.self_s_seen = 200.0;
+  e.self_v_seen = 9.0;
+  const auto decide = [&](double coop, double front_to_conflict) {
+    AgentState st = state_at(232.4 - front_to_conflict - 2.4, 9.0);
+    e.self_s_seen = st.s;
+    return decide_agent(lane, params(coop), st, MrIdmModel(), {}, 1, &e, cross, kDt);
+  };
+  const AgentDecision yes = decide(0.9, 30.0);
+  EXPECT_EQ(yes.mode, AgentMode::kYield);
+  EXPECT_LE(yes.accel, -1.5 + 1e-9);  // not yet slow enough to stop at half its yield_decel
+  EXPECT_GE(yes.accel, -3.0 - 1e-9);  // within the cut-in bound
+  // 12 m from the stop point at 9 m/s needs 3.4 m/s^2 > cut_in_decel: it goes on.
+  EXPECT_EQ(decide(0.9, 12.0 + 1.0 + 2.0).mode, AgentMode::kIgnore);
+  EXPECT_EQ(decide(0.1, 30.0).mode, AgentMode::kIgnore);  // no block at a crossing
+}
+
+TEST(Response, TheLowestDriversCloseTheGapToTheirLeader) {
+  const AgentState st = state_at(200.0, 6.0);
+  const AgentDecision block = lag_decision(0.1, 0.5, st);   // c < block_threshold 0.2
+  const AgentDecision ignore = lag_decision(0.3, 0.5, st);  // not answering, not blocking
+  EXPECT_EQ(block.mode, AgentMode::kBlock);
+  EXPECT_EQ(ignore.mode, AgentMode::kIgnore);
+  EXPECT_GT(block.accel, ignore.accel + 0.05);  // a shorter headway to its leader
+}
+
+TEST(Response, YieldingGoesOnForTheReleaseTimeAfterTheCueEnds) {
+  const SimLane lane = straight_lane();
+  const EgoConflict lateral{ConflictKind::kLateral, 0.0, 0.0, 0.0};
+  AgentState st = state_at(200.0, 6.0);
+  st.yielding = true;
+  EgoPerception e = lateral_ego(212.0, 3.5, 3.5, 5.0);  // back in its lane: no cue
+  e.self_s_seen = st.s;
+  e.self_v_seen = st.v;
+  const std::vector<VehicleSnapshot> none;
+  st.cue_off_steps = 14;  // 1.5 s release: still yielding at the 15th step without a cue
+  EXPECT_EQ(decide_agent(lane, params(0.9), st, MrIdmModel(), none, 1, &e, lateral, kDt).mode,
+            AgentMode::kYield);
+  st.cue_off_steps = 15;
+  const AgentDecision d =
+      decide_agent(lane, params(0.9), st, MrIdmModel(), none, 1, &e, lateral, kDt);
+  EXPECT_FALSE(d.yielding);
+  EXPECT_EQ(d.mode, AgentMode::kFree);
+}
+
+TEST(Physical, TheEgoLeadsAfterThePerceptionTimeWithBoundedBraking) {
+  const SimLane lane = straight_lane();
+  const EgoConflict none_conflict;
+  const AgentParams p = params(0.0);  // perception 0.7 s, cut-in 3, emergency 7 m/s^2
+  // The ego cut in 3 m ahead at 2 m/s, its box 1 m into the lane (> 0.5 m).
+  EgoPerception e;
+  e.now = VehicleSnapshot{0, Box{207.4, 1.75 + 1.0 - 1.0, 0.0, 4.8, 2.0}, 2.0};
+  const std::vector<VehicleSnapshot> none;
+  AgentState st = state_at(200.0, 6.0);
+  int k = 0;
+  std::vector<double> accel;
+  for (; k < 40; ++k) {
+    const AgentDecision d =
+        decide_agent(lane, p, st, MrIdmModel(), none, 1, &e, none_conflict, kDt);
+    accel.push_back(d.accel);
+    st.ego_ahead_steps = d.ego_ahead_steps;
+  }
+  // 7 steps unseen (free road), then at most 3 m/s^2 for follow_time (2 s),
+  // then emergency braking.
+  for (int j = 0; j <= 6; ++j) EXPECT_GT(accel[j], 0.0) << j;
+  for (int j = 7; j <= 26; ++j) EXPECT_NEAR(accel[j], -3.0, 1e-9) << j;
+  for (int j = 27; j < 40; ++j) EXPECT_NEAR(accel[j], -7.0, 1e-9) << j;
+}
+
+TEST(Physical, OtherAgentsLeadAtOnceWithEmergencyBraking) {
+  const SimLane lane = straight_lane();
+  const std::vector<VehicleSnapshot> leader{{2, Box{206.0, 0.0, 0.0, 4.8, 2.0}, 0.0}};
+  const AgentDecision d = decide_agent(lane, params(0.0), state_at(200.0, 8.0), MrIdmModel(),
+                                       leader, 1, nullptr, EgoConflict(), kDt);
+  EXPECT_EQ(d.leader_id, 2);
+  EXPECT_NEAR(d.accel, -7.0, 1e-9);
+}
+
+TEST(LateralAwareness, AnEgoInTheCorridorLeadsEvenANonCooperativeAgent) {
+  const SimLane lane = straight_lane();
+  AgentState st = state_at(200.0, 8.0);
+  st.ego_ahead_steps = 100;  // long perceived
+  // Ego 15 m ahead, its box 0.6 m inside the lane (edge at 1.15 < 1.75 - 0.5).
+  EgoPerception in;
+  in.now = VehicleSnapshot{0, Box{215.0, 2.15, 0.0, 4.8, 2.0}, 4.0};
+  const AgentDecision d =
+      decide_agent(lane, params(0.0), st, MrIdmModel(), {}, 1, &in, EgoConflict(), kDt);
+  EXPECT_EQ(d.mode, AgentMode::kFollowEgo);
+  EXPECT_EQ(d.leader_id, 0);
+  EXPECT_LT(d.accel, -1.0);
+  // 0.3 m inside: below lateral_intrusion (0.5 m), not physically there.
+  EgoPerception edge;
+  edge.now = VehicleSnapshot{0, Box{215.0, 2.45, 0.0, 4.8, 2.0}, 4.0};
+  const AgentDecision e =
+      decide_agent(lane, params(0.0), st, MrIdmModel(), {}, 1, &edge, EgoConflict(), kDt);
+  EXPECT_EQ(e.leader_id, -1);
+  EXPECT_EQ(e.mode, AgentMode::kFree);
+}
+
+// ---- Episodes -------------------------------------------------------------
+
+ScenarioConfig fixed(ScenarioKind kind, double coop) {
   ScenarioConfig c = default_config(kind);
   c.seed = 42;
-  auto fix = [](Range& r, double v) { r = {v, v}; };
-  fix(c.agents.time_headway, 1.5);
-  fix(c.agents.min_gap, 2.0);
-  fix(c.agents.max_accel, 1.5);
-  fix(c.agents.comfortable_decel, 2.0);
-  fix(c.agents.yield_decel, 3.0);
-  fix(c.agents.max_decel, 7.0);
-  fix(c.agents.reaction_time, 0.3);
-  fix(c.agents.length, 4.8);
-  fix(c.agents.width, 2.0);
-  fix(c.agents.cooperativeness, coop);
-  fix(c.traffic.initial_speed_ratio, 1.0);
+  c.agents.cooperativeness = {coop, coop};
   return c;
 }
 
@@ -40,130 +252,145 @@ EpisodeLog run(const ScenarioConfig& c, PolicyKind kind, const PolicyOptions& po
   return log;
 }
 
-int count_mode(const EpisodeLog& log, int agent, AgentMode mode, int k_end) {
-  int n = 0;
-  for (int k = 0; k < std::min(k_end, log.num_steps); ++k) {
-    n += log.agent_mode[static_cast<std::size_t>(k) * log.num_agents + agent] ==
-         static_cast<std::uint8_t>(mode);
-  }
-  return n;
-}
-
-// First step at which the ego's box is partly inside `lane_id` (num_steps if never).
-int first_intrusion(const Scenario& sc, const EpisodeLog& log, std::int32_t lane_id) {
-  const SimLane* lane = sc.road.find(lane_id);
+int first_cue(const EpisodeLog& log) {
   for (int k = 0; k < log.num_steps; ++k) {
-    if (lane->box_intrudes(ego_box(sc.vehicle, log.ego[k]), 0.0)) return k;
+    for (int i = 0; i < log.num_agents; ++i) {
+      if (log.agent_cue[static_cast<std::size_t>(k) * log.num_agents + i]) return k;
+    }
   }
   return log.num_steps;
 }
 
-struct AdjacentResult {
-  double gap_at_4s;  // ego rear bumper to agent 2's front bumper
-  int yield_steps;
-  double min_speed;
-};
-
-AdjacentResult adjacent(double coop) {
-  ScenarioConfig c = fixed_config(ScenarioKind::kAdjacentMerge, coop);
-  c.time_limit = 8.0;
-  c.geometry.ego_lane_length = 150.0;
-  c.traffic.count = 3;
-  c.traffic.gap = {10.0, 10.0};
-  c.traffic.lead_offset = {4.0, 4.0};  // agent 1 alongside, agent 2 ~11 m behind
-  c.agents.desired_speed = {6.0, 6.0};
-  c.ego = {6.0, 6.0};
-  // The ego indicates by a 0.5 m lateral nudge toward the target lane for the
-  // whole episode and never commits: a manoeuvre fixed in advance.
-  PolicyOptions po = default_policy_options(PolicyKind::kRandom);
-  po.commit_time = 1000.0;
-  po.nudges = 1;
-  po.nudge_time[0] = 0.0;
-  po.nudge_duration[0] = 1000.0;
-  po.nudge_amount[0] = 0.5;
-  Scenario sc;
-  const EpisodeLog log = run(c, PolicyKind::kRandom, po, &sc);
-  EXPECT_GE(log.num_steps, 41);
-  EXPECT_EQ(first_intrusion(sc, log, sc.target_lane), log.num_steps);  // indicates, never enters
-  const int k = 40;
-  const Box eb = ego_box(sc.vehicle, log.ego[k]);
-  const AgentPose& a2 = log.agent(k, 1);
-  AdjacentResult r;
-  r.gap_at_4s = (eb.x - 0.5 * eb.length) - (a2.x + 2.4);
-  r.yield_steps = count_mode(log, 1, AgentMode::kYield, log.num_steps);
-  r.min_speed = 1e9;
-  for (int j = 0; j <= k; ++j) r.min_speed = std::min(r.min_speed, log.agent(j, 1).speed);
-  return r;
+// Every agent c = 0 against every agent c = 1, the probe starting late: the
+// agents' motion is the same bit for bit until the first cue has reached them
+// (the shortest intent reaction time is 0.3 s), and differs after.
+TEST(HiddenType, DriversOfEveryCDriveAlikeUntilTheEgosCue) {
+  for (auto kind :
+       {ScenarioKind::kAdjacentMerge, ScenarioKind::kOnrampMerge, ScenarioKind::kLeftTurn}) {
+    PolicyOptions po = default_policy_options(PolicyKind::kProbe);
+    po.probe_start = 3.0;
+    Scenario s0, s1;
+    const EpisodeLog low = run(fixed(kind, 0.0), PolicyKind::kProbe, po, &s0);
+    const EpisodeLog high = run(fixed(kind, 1.0), PolicyKind::kProbe, po, &s1);
+    const int k_cue = std::min(first_cue(low), first_cue(high));
+    SCOPED_TRACE(std::string(to_string(kind)) + ", first cue at step " + std::to_string(k_cue));
+    ASSERT_GT(k_cue, 5);
+    ASSERT_LT(k_cue + 40, std::min(low.num_steps, high.num_steps));
+    for (int k = 0; k <= k_cue + 3; ++k) {
+      for (int i = 0; i < low.num_agents; ++i) {
+        ASSERT_EQ(low.agent(k, i).x, high.agent(k, i).x) << "step " << k << " agent " << i;
+        ASSERT_EQ(low.agent(k, i).speed, high.agent(k, i).speed) << "step " << k;
+      }
+    }
+    double diff = 0.0;
+    for (int k = k_cue; k < k_cue + 40; ++k) {
+      for (int i = 0; i < low.num_agents; ++i) {
+        diff = std::max(diff, std::abs(low.agent(k, i).speed - high.agent(k, i).speed));
+      }
+    }
+    EXPECT_GT(diff, 1.0) << "the type should show within 4 s of the cue";
+  }
 }
 
-TEST(Cooperativeness, AdjacentMergeCooperativeAgentOpensAGap) {
-  const AdjacentResult coop = adjacent(1.0);
-  const AdjacentResult selfish = adjacent(0.0);
-  EXPECT_GT(coop.yield_steps, 10);
-  EXPECT_EQ(selfish.yield_steps, 0);
-  EXPECT_LT(coop.min_speed, 5.0);                      // it brakes for the indicating ego
-  EXPECT_GT(selfish.min_speed, coop.min_speed + 1.0);  // it does not (beyond car following)
-  EXPECT_GT(coop.gap_at_4s, 9.0);                      // room for the ego (4.8 m) and two gaps
-  EXPECT_GT(coop.gap_at_4s, selfish.gap_at_4s + 3.0);
+// Left turn, one oncoming car, the ego creeping to the edge: a cooperative
+// car (c = 1) answers exactly its intent reaction time (0.5 s) after the
+// cue and slows within a second (here from far away, so gently: the stop is
+// comfortable); a non-cooperative one (c = 0) keeps its speed.
+TEST(Response, ACooperativeDriverAnswersTheCreepWithinItsReactionTime) {
+  for (double coop : {0.0, 1.0}) {
+    ScenarioConfig c = fixed(ScenarioKind::kLeftTurn, coop);
+    c.traffic.count = 1;
+    c.traffic.arrival_offset = {2.0, 2.0};
+    c.agents.desired_speed = {9.0, 9.0};
+    c.agents.intent_reaction_time = {0.5, 0.5};
+    c.agents.yield_decel = {1.5, 1.5};
+    c.traffic.initial_speed_ratio = {1.0, 1.0};
+    Scenario sc;
+    const EpisodeLog log =
+        run(c, PolicyKind::kProbe, default_policy_options(PolicyKind::kProbe), &sc);
+    const int k_cue = first_cue(log);
+    ASSERT_LT(k_cue + 30, log.num_steps);
+    const double v0 = log.agent(k_cue + 5, 0).speed;
+    const double v1 = log.agent(k_cue + 15, 0).speed;  // 1 s after the reaction time
+    SCOPED_TRACE("c = " + std::to_string(coop));
+    if (coop > 0.5) {
+      EXPECT_EQ(log.agent_mode[static_cast<std::size_t>(k_cue + 4)], 0);
+      EXPECT_EQ(log.agent_mode[static_cast<std::size_t>(k_cue + 5)],
+                static_cast<std::uint8_t>(AgentMode::kYield));
+      EXPECT_GT(v0 - v1, 0.5) << v0 << " -> " << v1;
+    } else {
+      EXPECT_LT(std::abs(v0 - v1), 0.1);
+    }
+  }
 }
 
-struct CrossingResult {
-  double speed_drop;  // agent 1's speed at start minus its speed when the ego enters its lane
-  int yield_steps;
-  bool collision;
-};
+// Adjacent merge: the overconfident ego cuts in front of the lag vehicle.
+// Against non-cooperative drivers that close in at 3 m/s and notice it late
+// with bounded braking, that ends in a collision; cooperative ones, warned
+// by its indicating, open the gap.
+TEST(Physical, ACutInCloseInFrontOfANonCooperativeDriverCollides) {
+  int collisions[2] = {0, 0};
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    for (int type = 0; type < 2; ++type) {
+      ScenarioConfig c = fixed(ScenarioKind::kAdjacentMerge, type == 0 ? 0.0 : 1.0);
+      c.seed = seed;
+      Scenario sc;
+      const EpisodeLog log = run(c, PolicyKind::kOverconfident,
+                                 default_policy_options(PolicyKind::kOverconfident), &sc);
+      collisions[type] += log.collision_step >= 0;
+    }
+  }
+  EXPECT_GE(collisions[0], 6);
+  EXPECT_EQ(collisions[1], 0);
+}
 
-CrossingResult crossing(ScenarioKind kind, double coop) {
-  ScenarioConfig c = fixed_config(kind, coop);
+// Agents never hit each other: every agent pair at every step of episodes of
+// each family, cooperativeness drawn per agent, with policies that cut in,
+// probe, wait and act at random.
+TEST(Agents, NeverCollideWithEachOther) {
+  int episodes = 0;
+  for (auto kind :
+       {ScenarioKind::kAdjacentMerge, ScenarioKind::kOnrampMerge, ScenarioKind::kLeftTurn}) {
+    for (auto policy : {PolicyKind::kOverconfident, PolicyKind::kProbe, PolicyKind::kRandom}) {
+      for (std::uint64_t seed = 100; seed < 106; ++seed) {
+        ScenarioConfig c = default_config(kind);
+        c.seed = seed;
+        Rng rng(seed);
+        Scenario sc;
+        RunOptions ro;
+        ro.post_collision_time = 3.0;  // agents go on after an ego collision too
+        const EpisodeLog log =
+            run(c, policy, draw_policy_options(policy, c.time_limit, rng), &sc, ro);
+        ++episodes;
+        for (int k = 0; k < log.num_steps; ++k) {
+          for (int i = 0; i < log.num_agents; ++i) {
+            for (int j = i + 1; j < log.num_agents; ++j) {
+              const AgentPose& a = log.agent(k, i);
+              const AgentPose& b = log.agent(k, j);
+              const AgentParams& pa = log.agent_params[i];
+              const AgentParams& pb = log.agent_params[j];
+              ASSERT_FALSE(boxes_overlap(Box{a.x, a.y, a.heading, pa.length, pa.width},
+                                         Box{b.x, b.y, b.heading, pb.length, pb.width}))
+                  << to_string(kind) << " " << to_string(policy) << " seed " << seed << " step "
+                  << k << " agents " << i << ", " << j;
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(episodes, 54);
+}
+
+// A non-yielding car that brakes at most 2 m/s^2 for an intruder cannot stop
+// for an ego that drives through the turn: the episode ends at the contact,
+// or, with post_collision_time, goes on that long (the same states up to the
+// contact).
+TEST(Physical, WeakBrakerCollidesAndTheLogCanGoOn) {
+  ScenarioConfig c = fixed(ScenarioKind::kLeftTurn, 0.0);
   c.traffic.count = 1;
   c.agents.desired_speed = {8.0, 8.0};
-  // The agent would reach the conflict point 0.5 s after the ego's nominal arrival.
-  c.traffic.arrival_offset = {0.5, 0.5};
-  c.ego = {6.0, 6.0};
-  // lane-follow drives through at its target speed whatever the agents do.
-  Scenario sc;
-  const EpisodeLog log =
-      run(c, PolicyKind::kLaneFollow, default_policy_options(PolicyKind::kLaneFollow), &sc);
-  const int k_in = first_intrusion(sc, log, sc.conflict_lane);
-  EXPECT_LT(k_in, log.num_steps);
-  EXPECT_GT(k_in, 10);
-  CrossingResult r;
-  r.speed_drop = log.agent(0, 0).speed - log.agent(std::min(k_in, log.num_steps - 1), 0).speed;
-  r.yield_steps = count_mode(log, 0, AgentMode::kYield, k_in);
-  r.collision = log.collision_step >= 0;
-  return r;
-}
-
-TEST(Cooperativeness, OnrampMergeCooperativeAgentOpensAGap) {
-  const CrossingResult coop = crossing(ScenarioKind::kOnrampMerge, 1.0);
-  const CrossingResult selfish = crossing(ScenarioKind::kOnrampMerge, 0.0);
-  EXPECT_GT(coop.yield_steps, 10);
-  EXPECT_EQ(selfish.yield_steps, 0);
-  EXPECT_GT(coop.speed_drop, 1.0);
-  EXPECT_LT(std::abs(selfish.speed_drop), 0.1);
-  EXPECT_FALSE(coop.collision);
-}
-
-TEST(Cooperativeness, LeftTurnCooperativeAgentOpensAGap) {
-  const CrossingResult coop = crossing(ScenarioKind::kLeftTurn, 1.0);
-  const CrossingResult selfish = crossing(ScenarioKind::kLeftTurn, 0.0);
-  EXPECT_GT(coop.yield_steps, 10);
-  EXPECT_EQ(selfish.yield_steps, 0);
-  EXPECT_GT(coop.speed_drop, 1.0);
-  EXPECT_LT(std::abs(selfish.speed_drop), 0.1);
-  EXPECT_FALSE(coop.collision);
-}
-
-// A non-yielding agent that brakes at most 2 m/s^2 cannot stop for an ego
-// that drives through the turn: the episode ends at the contact, or, with
-// post_collision_time, goes on that long with the vehicles overlapping (the
-// same states up to the contact).
-TEST(Cooperativeness, WeakBrakerCollidesAndTheLogCanGoOn) {
-  ScenarioConfig c = fixed_config(ScenarioKind::kLeftTurn, 0.0);
-  c.traffic.count = 1;
-  c.agents.desired_speed = {8.0, 8.0};
-  c.agents.max_decel = {2.0, 2.0};
-  c.agents.yield_decel = {2.0, 2.0};
+  c.agents.cut_in_decel = {2.0, 2.0};
   c.traffic.arrival_offset = {0.3, 0.3};
   c.ego = {6.0, 6.0};
   c.time_limit = 30.0;
@@ -187,55 +414,20 @@ TEST(Cooperativeness, WeakBrakerCollidesAndTheLogCanGoOn) {
   EXPECT_FALSE(ro.validate().is_ok());
 }
 
-TEST(Cooperativeness, IntermediateCooperativenessDependsOnTiming) {
-  // t_ego < c t_self: the same situation flips from ignore to yield as c grows.
-  SimLane lane;
-  lane.width = 3.5;
-  lane.center = Path({{-200, 0}, {200, 0}});
+TEST(Model, FieldTableValidatesEveryConstant) {
+  MrIdmModel m;
+  EXPECT_TRUE(m.validate().is_ok());
+  m.projection_time = -1.0;
+  const Status s = m.validate();
+  EXPECT_FALSE(s.is_ok());
+  EXPECT_NE(std::string(s.message()).find("model.projection_time"), std::string::npos);
+  m = MrIdmModel();
+  m.block_headway_scale = 0.0;  // (0, 1]
+  EXPECT_FALSE(m.validate().is_ok());
   AgentParams p;
-  p.length = 4.8;
-  AgentState st{-40.0, 8.0, 0.0, AgentMode::kFree};  // front bumper 37.6 m before the conflict
-  EgoConflict conflict{ConflictKind::kMerge, 0.0, 50.0};
-  EgoView ego;
-  ego.box = Box{-20.0, -10.0, 0.3, 4.8, 2.0};
-  ego.box_before = ego.box;
-  ego.speed = 6.0;
-  ego.route_s = 30.0;  // 20 m to go: t_ego = (sqrt(36 + 60) - 6) / 1.5 = 2.53 s
-  const std::vector<VehicleSnapshot> vehicles{{0, ego.box, 6.0}};
-  // t_self = 37.6 / 8 = 4.7 s: yields iff c > 2.53 / 4.7 = 0.54.
-  for (double c : {0.0, 0.3, 0.5}) {
-    p.cooperativeness = c;
-    EXPECT_EQ(decide_agent(lane, p, st, MrIdmModel(), vehicles, 1, 0, &ego, conflict).mode,
-              AgentMode::kIgnore)
-        << c;
-  }
-  for (double c : {0.6, 0.8, 1.0}) {
-    p.cooperativeness = c;
-    const AgentDecision d = decide_agent(lane, p, st, MrIdmModel(), vehicles, 1, 0, &ego, conflict);
-    EXPECT_EQ(d.mode, AgentMode::kYield) << c;
-    EXPECT_LT(d.accel, 0.0) << c;
-  }
-}
-
-TEST(LateralAwareness, AnEgoPartlyInTheLaneLeadsEvenANonCooperativeAgent) {
-  SimLane lane;
-  lane.width = 3.5;
-  lane.center = Path({{-200, 0}, {200, 0}});
-  AgentParams p;
-  p.cooperativeness = 0.0;
-  const AgentState st{200.0, 8.0, 0.0, AgentMode::kFree};  // at x = 0
-  const EgoConflict none;
-  // Ego 15 m ahead, its box 0.5 m inside the lane (edge at 1.25 < 1.75).
-  const std::vector<VehicleSnapshot> in{{0, Box{15.0, 2.25, 0.0, 4.8, 2.0}, 4.0}};
-  const AgentDecision d = decide_agent(lane, p, st, MrIdmModel(), in, 1, 0, nullptr, none);
-  EXPECT_EQ(d.mode, AgentMode::kFollowEgo);
-  EXPECT_EQ(d.leader_id, 0);
-  EXPECT_LT(d.accel, -1.0);
-  // 0.1 m inside: below the 0.2 m intrusion threshold, not a leader.
-  const std::vector<VehicleSnapshot> edge{{0, Box{15.0, 2.65, 0.0, 4.8, 2.0}, 4.0}};
-  const AgentDecision e = decide_agent(lane, p, st, MrIdmModel(), edge, 1, 0, nullptr, none);
-  EXPECT_EQ(e.leader_id, -1);
-  EXPECT_EQ(e.mode, AgentMode::kFree);
+  p.response_threshold = 1.5;
+  EXPECT_NE(std::string(p.validate().message()).find("agent.response_threshold"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -10,9 +10,13 @@ namespace aimppi::sim {
 namespace {
 
 // The adjacent-merge geometry (target lane y = 0, the ego's lane y = 3.5, lane end x = 70).
+// The adjacent merge with a 70 m lane (the crafted logs below are laid out on it).
 Scenario adjacent_scenario() {
+  ScenarioConfig c = default_config(ScenarioKind::kAdjacentMerge);
+  c.geometry.ego_lane_length = 70.0;
+  c.traffic.count = 4;
   Scenario sc;
-  EXPECT_TRUE(build_scenario(default_config(ScenarioKind::kAdjacentMerge), &sc).is_ok());
+  EXPECT_TRUE(build_scenario(c, &sc).is_ok());
   return sc;
 }
 

@@ -2,6 +2,7 @@
 // malformed input is an error naming the field and the constraint.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -81,7 +82,7 @@ TEST(ScenarioJson, ErrorsNameTheFieldAndTheConstraint) {
   expect_error("{\"scenario\": \"adjacent-merge\", \"ego\": {\"target_speed\": 0}}",
                "ego.target_speed = 0: must be in (0, 25]");
   expect_error("{\"scenario\": \"adjacent-merge\", \"model\": {\"speed_floor\": 0}}",
-               "model.speed_floor = 0: must be > 0");
+               "model.speed_floor = 0: must be in (0, 5]");
   expect_error("{\"scenario\": \"adjacent-merge\", \"time_limit\": 1000}",
                "time_limit = 1000: must be in [1, 300]");
 }
@@ -122,6 +123,33 @@ TEST(Scenario, StandardRunsSpanCooperativeToNonCooperative) {
   }
 }
 
+TEST(Scenario, WaitingGivesNoCueAndTheEdgeDoes) {
+  ScenarioConfig c = default_config(ScenarioKind::kLeftTurn);
+  c.geometry.hold_distance = 0.8;  // not above model.intent_distance (1 m)
+  EXPECT_NE(c.validate().message().find("geometry.hold_distance"), std::string::npos);
+  c = default_config(ScenarioKind::kLeftTurn);
+  c.geometry.edge_distance = 1.2;  // not below it
+  EXPECT_NE(c.validate().message().find("edge_distance"), std::string::npos);
+}
+
+TEST(Scenario, DrawnRunsKeepTheConfigAndSetSeeds) {
+  const ScenarioConfig base = default_config(ScenarioKind::kOnrampMerge);
+  const auto runs = drawn_runs(base, 3000, 100);
+  ASSERT_EQ(runs.size(), 100u);
+  EXPECT_EQ(runs[0].seed, 3000u);
+  EXPECT_EQ(runs[99].seed, 3099u);
+  EXPECT_DOUBLE_EQ(runs[5].agents.cooperativeness.lo, 0.0);
+  EXPECT_DOUBLE_EQ(runs[5].agents.cooperativeness.hi, 1.0);
+  Scenario sc;
+  ASSERT_TRUE(build_scenario(runs[5], &sc).is_ok());
+  double lo = 1.0, hi = 0.0;
+  for (const auto& a : sc.agents) {
+    lo = std::min(lo, a.params.cooperativeness);
+    hi = std::max(hi, a.params.cooperativeness);
+  }
+  EXPECT_LT(lo, hi);  // one c per agent
+}
+
 TEST(Scenario, GeometryOfEachFamily) {
   Scenario sc;
   ASSERT_TRUE(build_scenario(default_config(ScenarioKind::kOnrampMerge), &sc).is_ok());
@@ -132,7 +160,19 @@ TEST(Scenario, GeometryOfEachFamily) {
   const Point2 h = sc.ego_route.point_at(sc.hold_s);
   const Box hold_box{h.x, h.y, sc.ego_route.heading_at(sc.hold_s), 4.8, 2.0};
   EXPECT_FALSE(sc.road.find(1)->box_intrudes(hold_box));
-  for (const auto& a : sc.agents) EXPECT_EQ(a.conflict.kind, ConflictKind::kMerge);
+  // Hold and edge lines 3 m and 0.5 m before the box first enters the main
+  // lane's corridor (geometry.hold_distance, edge_distance).
+  EXPECT_NEAR(sc.entry_s - sc.hold_s, 3.0, 1e-9);
+  EXPECT_NEAR(sc.entry_s - sc.edge_s, 0.5, 1e-9);
+  {
+    const Point2 e = sc.ego_route.point_at(sc.entry_s + 0.05);
+    EXPECT_TRUE(sc.road.find(1)->box_intrudes(
+        Box{e.x, e.y, sc.ego_route.heading_at(sc.entry_s), 4.8, 2.0}));
+  }
+  for (const auto& a : sc.agents) {
+    EXPECT_EQ(a.conflict.kind, ConflictKind::kMerge);
+    EXPECT_DOUBLE_EQ(a.conflict.s_entry, sc.entry_s);
+  }
 
   ASSERT_TRUE(build_scenario(default_config(ScenarioKind::kLeftTurn), &sc).is_ok());
   EXPECT_EQ(sc.road.lanes.size(), 6u);
@@ -161,7 +201,7 @@ TEST(Scenario, GeometryOfEachFamily) {
 
   ASSERT_TRUE(build_scenario(default_config(ScenarioKind::kAdjacentMerge), &sc).is_ok());
   EXPECT_EQ(sc.barriers.size(), 1u);
-  EXPECT_EQ(static_cast<int>(sc.agents.size()), 4);
+  EXPECT_EQ(static_cast<int>(sc.agents.size()), 12);
   EXPECT_DOUBLE_EQ(sc.start_offset, 3.5);
 }
 

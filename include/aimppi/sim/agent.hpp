@@ -1,25 +1,34 @@
 // Agents of the simulator: the Intelligent Driver Model (IDM) along a lane
-// path plus an MR-IDM-like cooperativeness rule (a stand-in: MR-IDM's own
-// equations are not public). The equations are written out in
-// docs/simulator.md; in short:
+// path plus an MR-IDM-like interaction model (a stand-in: MR-IDM's own
+// equations are not public) in which a driver's hidden cooperativeness c
+// decides how it answers the ego's intent. The equations are written out in
+// docs/simulator.md, section 2; in short:
 //
 //   a_IDM(v, s, v_l) = a [1 - (v/v0)^delta - (s*/s)^2],
 //   s* = s0 + max(0, v T + v (v - v_l) / (2 sqrt(a b)))          (s floored at 0.1 m)
 //
-// Each agent follows the nearest leader on its lane: any vehicle whose box
-// intrudes into the lane corridor by more than `lateral_intrusion` (lateral
-// awareness: a vehicle partly in the lane counts), ahead of the agent. The
-// ego, when it is a merger or turner (see MrIdmModel), becomes a *virtual*
-// leader iff  t_ego < c * t_self  (times to the conflict point; c in [0, 1]
-// is the agent's hidden cooperativeness): c = 0 never yields, c = 1 yields
-// whenever the ego would get there first. The agent applies
-// min(a_leader, a_virtual), clamped to [-max_decel, a] (the virtual part to
-// [-yield_decel, a]); speed stays >= 0.
+// * Physical rule (every driver, whatever c): a vehicle ahead whose box
+//   intrudes the lane corridor is a leader. Other agents lead at once (they
+//   are already followed; emergency braking up to max_decel). The ego counts
+//   only after it has been in the corridor ahead for perception_time, then
+//   with braking bounded by cut_in_decel until it has led for follow_time.
+// * Intent cues: the ego indicates (lateral merge), pulls up to the edge of
+//   the agent's lane (within intent_distance of entering it along its route),
+//   or approaches it on a path that reaches the lane within projection_time.
+//   A driver sees the cue intent_reaction_time late.
+// * Response: a driver answers cues iff c > response_threshold (theta, drawn
+//   once per agent): it yields (the ego becomes a virtual leader, braking at
+//   most yield_decel) while the cue lasts and yield_release_time after.
+//   Drivers that do not answer ignore the cue; those with c below
+//   block_threshold close the gap to their own leader (block).
+// * Before any cue, drivers of every c drive alike: c acts only through the
+//   response to a cue.
 //
 // Units: metres, seconds, m/s, m/s^2. Thread-safety: pure functions on values.
 #pragma once
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include "aimppi/sim/geometry.hpp"
@@ -47,47 +56,77 @@ double idm_accel(const IdmParams& p, double v, double gap, double v_lead);
 // The free-road term a [1 - (v/v0)^delta].
 double idm_free_accel(const IdmParams& p, double v);
 
-// Per-agent parameters (sampled per agent from the scenario's ranges).
+// Per-agent parameters, sampled per agent from the scenario's ranges
+// (AgentRanges); none of them depends on the cooperativeness.
 struct AgentParams {
   IdmParams idm;
-  double cooperativeness = 0.5;  // c in [0, 1], hidden from the ego
-  double reaction_time = 0.3;    // s, delay of the ego state the yield decision sees, [0, 2]
-  double max_decel = 7.0;        // m/s^2, strongest braking for a physical leader, > 0
-  double yield_decel = 3.0;      // m/s^2, strongest braking when yielding (virtual leader), > 0
-  double length = 4.8;           // m
-  double width = 2.0;            // m
+  double cooperativeness = 0.5;       // c in [0, 1], hidden from the ego
+  double response_threshold = 0.5;    // theta in [0, 1]: answers intent cues iff c > theta
+  double intent_reaction_time = 0.5;  // s, [0, 2]: the intent rule sees the ego this late
+  double perception_time = 0.7;       // s, [0, 2]: the ego newly in the lane ahead leads
+                                      // only after this long
+  double yield_decel = 1.5;           // m/s^2, (0, 10]: strongest braking when yielding
+  double cut_in_decel = 3.0;          // m/s^2, (0, 12]: strongest braking for the ego newly
+                                      // in the lane ahead (until it has led follow_time)
+  double max_decel = 7.0;             // m/s^2, (0, 12]: emergency braking for a vehicle it
+                                      // already follows (other agents, the ego after follow_time)
+  double length = 4.8;                // m
+  double width = 2.0;                 // m
   Status validate() const;
 };
 
-// Constants of the MR-IDM-like rule shared by all agents.
+// Constants of the interaction model shared by all agents (scenario JSON
+// "model"). Defaults, bounds and units are in kModelFields (one table).
 struct MrIdmModel {
-  double lateral_intrusion = 0.2;  // m: a box this far inside the lane corridor is a leader
-  double attention_distance =
-      40.0;                 // m: the ego is a merger/turner when this close to the conflict
-  double intent_gap = 0.6;  // m: an adjacent ego whose box edge is within this of the
-                            // lane boundary indicates a lane change
-  double intent_lateral_speed = 0.2;  // m/s: ... or that moves toward the lane at least this fast
+  double lateral_intrusion = 0.5;     // m: a box this far inside the corridor is physically there
+                                      // (about where it enters the path a 2 m wide car sweeps)
+  double attention_distance = 40.0;   // m: cues count while the ego is this close to the
+                                      // conflict point (lateral merge: to the agent)
+  double intent_gap = 0.6;            // m: lateral merge: the ego's box this close to the lane
+                                      // boundary is a cue (indicating)
+  double intent_lateral_speed = 0.2;  // m/s: lateral merge: moving toward the lane this fast
+  double intent_distance = 1.0;       // m: merge, crossing: the ego this close along its route
+                                      // to entering the corridor is a cue (pulled up at the edge)
+  double projection_time = 3.0;       // s: approach cue: the ego's path at constant
+                                      // acceleration reaches the corridor within this time
   double lateral_speed_floor = 0.3;   // m/s: floor of the lateral speed in the time to enter
-  double speed_floor = 0.1;           // m/s: floor of the agent's speed in its time to the conflict
-  double merger_accel = 1.5;          // m/s^2: the ego's time to the conflict assumes it speeds up
-                                      // at this rate (a waiting ego still "arrives" eventually)
-  double yield_hysteresis = 0.25;     // keep yielding while t_ego < c t_self (1 + h)
-  double block_threshold = 0.2;       // c below this: close the gap to the leader while the ego
-                                      // indicates (time headway scaled by block_headway_scale)
-  double block_headway_scale = 0.6;
-  double cross_clearance = 2.0;     // m: stop this far (plus half the ego width) before a crossing
-  double perception_range = 100.0;  // m: vehicles farther along the lane are ignored
+  double speed_floor = 0.1;           // m/s: floor of speeds in times to the conflict
+  double merger_accel = 1.5;          // m/s^2: the ego's time to the conflict assumes it
+                                      // speeds up at this rate
+  double merge_slack = 1.5;           // s: merge: yield only if t_ego < t_self + slack
+  double yield_release_time = 1.5;    // s: a yielding driver goes on yielding this long after
+                                      // the cue was last seen
+  double block_threshold = 0.2;       // c below this: close the gap to the own leader while
+                                      // cued (merges), time headway scaled by block_headway_scale
+  double block_headway_scale = 0.6;   // (0, 1]
+  double cross_clearance = 2.0;       // m: a yielding crossing driver stops this far (plus
+                                      // half the ego width) before the crossing
+  double perception_range = 100.0;    // m: vehicles farther along the lane are ignored
+  double follow_time = 2.0;           // s: after leading this long the ego is an established
+                                      // leader (emergency braking applies)
   Status validate() const;
 };
+
+// One row of the model's field table: JSON name, member, default, bounds
+// (closed unless `open_lo`), unit. validate(), the scenario JSON reader and
+// writer and docs/simulator.md use it.
+struct ModelField {
+  const char* name;
+  double MrIdmModel::*member;
+  double lo, hi;
+  bool open_lo;
+  const char* unit;
+};
+extern const ModelField kModelFields[16];
 
 // What an agent does with respect to the ego at one step (logged per step; a
 // label for analysis, never shown to the ego's controller).
 enum class AgentMode : std::uint8_t {
   kFree = 0,       // the ego plays no role
-  kYield = 1,      // the ego is a virtual leader by the cooperativeness rule
-  kFollowEgo = 2,  // the ego is a physical leader (partly in the lane ahead)
-  kBlock = 3,      // the ego indicates and the agent closes the gap (c < block_threshold)
-  kIgnore = 4,     // the ego is a merger/turner but the agent does not yield
+  kYield = 1,      // answers a cue: the ego is a virtual leader
+  kFollowEgo = 2,  // the ego is a physical leader (in the lane ahead, perceived)
+  kBlock = 3,      // cued, does not answer, closes the gap (c < block_threshold)
+  kIgnore = 4,     // cued, does not answer
 };
 
 // Ids: the ego is 0, agents are >= 1, static obstacle b (a barrier) is
@@ -101,11 +140,12 @@ struct VehicleSnapshot {
   double speed = 0.0;  // m/s along box.heading
 };
 
-// The ego as one agent's yield decision sees it (delayed by reaction_time).
+// The ego as one agent's intent rule sees it (delayed by intent_reaction_time).
 struct EgoView {
-  Box box;               // at t - reaction_time
-  Box box_before;        // 0.3 s earlier still (for the lateral speed)
+  Box box;               // at t - intent_reaction_time
+  Box box_before;        // 0.3 s earlier still (lateral speed)
   double speed = 0.0;    // m/s
+  double accel = 0.0;    // m/s^2, speed change over those 0.3 s
   double route_s = 0.0;  // arc length of the box centre along the ego's route
   bool cleared = false;  // the ego has passed the conflict with its whole box
 };
@@ -115,37 +155,68 @@ struct EgoConflict {
   ConflictKind kind = ConflictKind::kNone;
   double s_agent = 0.0;  // arc length of the conflict point along the agent's path
   double s_route = 0.0;  // ... along the ego's route
+  double s_entry = 0.0;  // route s at which the ego's box first enters the agent's corridor
 };
 
+// An agent's motion state and what it remembers between steps.
 struct AgentState {
   double s = 0.0;  // arc length of the box centre along the agent's path
   double v = 0.0;  // m/s
   double a = 0.0;  // m/s^2 applied over the last step
   AgentMode mode = AgentMode::kFree;
+  int ego_ahead_steps = 0;  // consecutive steps the ego has been in the corridor ahead
+  int cue_off_steps = 0;    // steps since a cue was last seen (while yielding)
+  bool yielding = false;
 };
 
 struct AgentDecision {
   double accel = 0.0;
   AgentMode mode = AgentMode::kFree;
-  std::int32_t leader_id = -1;  // physical leader (-1: none)
+  std::int32_t leader_id = -1;  // physical leader acted on (-1: none; 0: the ego)
+  bool cued = false;            // an intent cue was seen this step
+  int ego_ahead_steps = 0;      // memory for the next step (see AgentState)
+  int cue_off_steps = 0;
+  bool yielding = false;
 };
 
-// One agent's acceleration for the next step.
-// `vehicles` holds every vehicle (this agent and the ego included, current
-// state) and static obstacles (speed 0); entries with id == self_id are
-// skipped. `ego` is null when the ego cannot be a merger/turner for this agent.
+// Whether `view` shows the ego signalling the intent to enter `lane` (the
+// cue of docs/simulator.md section 2), for an agent whose box centre is at
+// arc length `agent_s`. Whether the agent answers is decide_agent's matter.
+bool intent_cue(const SimLane& lane, const MrIdmModel& model, const EgoView& view,
+                const EgoConflict& conflict, double agent_s, double agent_half_length);
+
+// What one agent perceives of the ego at a step. The intent rule decides on
+// the picture intent_reaction_time old (the ego then, and the agent itself
+// then); the virtual leader it then follows, and the physical rule, use the
+// ego now.
+struct EgoPerception {
+  VehicleSnapshot now;       // the ego's box and speed now (physical rule)
+  EgoView view;              // the ego now (virtual-leader geometry)
+  EgoView seen;              // the ego intent_reaction_time ago (intent rule)
+  double self_s_seen = 0.0;  // this agent's box centre arc length then
+  double self_v_seen = 0.0;  // its speed then, m/s
+};
+
+// One agent's acceleration for the next step, and its memory.
+// `others` holds the other agents and the static obstacles (entries with
+// id == self_id are skipped); `ego` is null when there is no ego. dt is the
+// step, s.
 AgentDecision decide_agent(const SimLane& lane, const AgentParams& p, const AgentState& st,
-                           const MrIdmModel& model, const std::vector<VehicleSnapshot>& vehicles,
-                           std::int32_t self_id, std::int32_t ego_id, const EgoView* ego,
-                           const EgoConflict& conflict);
+                           const MrIdmModel& model, const std::vector<VehicleSnapshot>& others,
+                           std::int32_t self_id, const EgoPerception* ego,
+                           const EgoConflict& conflict, double dt);
 
 // The physical-leader search: nearest box ahead on `lane` (intruding by more
 // than `intrusion`; a crossing or opposing box, more than 30 degrees off the
-// lane, only once its centre is past our front bumper)
-// within `range` of the position s_center; returns its id
-// (-1: none) and fills the bumper gap and the leader's speed along the lane.
+// lane, only once its centre is past our front bumper) within `range` of the
+// position s_center; returns its id (-1: none) and fills the bumper gap and
+// the leader's speed along the lane.
 std::int32_t find_leader(const SimLane& lane, double s_center, double half_length,
                          const std::vector<VehicleSnapshot>& others, std::int32_t self_id,
                          double intrusion, double range, double* gap, double* v_lead);
+
+// Signed lateral clearance of `box` to the corridor of `lane` (|d| < w/2):
+// > 0 outside (metres to the boundary), < 0 inside by that much.
+double corridor_clearance(const SimLane& lane, const Box& box);
 
 }  // namespace aimppi::sim

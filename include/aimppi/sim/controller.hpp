@@ -6,19 +6,39 @@
 // see the agents' parameters (their cooperativeness in particular): only
 // their observed motion.
 //
-// Built-in policies (names for make_policy):
-//   lane-follow  follows its lane at the target speed behind physical leaders;
-//                never changes lane (adjacent merge) and never yields at the
-//                conflict (on-ramp, left turn).
-//   gap-accept   indicates (a small lateral offset toward the target lane)
-//                and commits when the gaps exceed a critical time gap.
-//   probe        assertive probing: from a seeded start time, nudges toward
-//                the target lane or inches past the hold line, commits when an
-//                agent visibly yields or a short gap opens, backs off otherwise.
-//   wait         conservative: commits only on a long critical gap.
-//   random       manoeuvre drawn from the seed alone (commit time, nudges,
-//                creeps, speed, assertiveness), independent of the agents;
-//                brakes only for physical leaders.
+// Built-in policies (names for make_policy; docs/simulator.md section 3):
+//   lane-follow    follows its lane at the target speed behind physical
+//                  leaders; never changes lane (adjacent merge) and never
+//                  yields at the conflict (on-ramp, left turn).
+//   overconfident  commits as soon as geometry allows, as if every driver
+//                  yields: adjacent merge, as soon as the target lane has
+//                  physical room beside it (1 m to each box, speeds ignored,
+//                  indicating meanwhile); on-ramp and left turn, as soon as
+//                  every driver that could not stop for it any more
+//                  (stop_decel, stop_reaction) leaves a 0.5 s gap. Once
+//                  committed, brakes only for physical leaders.
+//   gap-accept     indicates (a small lateral offset toward the target lane)
+//                  and commits when the gaps exceed a critical time gap.
+//   wait           cautious: no cue (no offset, waits at the hold line where
+//                  its box is hold_clearance from the conflict lane) and
+//                  commits only on a long critical gap under constant-velocity
+//                  prediction.
+//   probe          from a seeded start time nudges toward the target lane
+//                  (slowing to creep_speed), drives down the ramp toward the
+//                  edge of the main lane, or creeps to the edge of the
+//                  oncoming lane after a quiet approach (each a cue), watches
+//                  the target agent (the lag vehicle; the first driver to reach
+//                  the merge point after the ego; the first that can still
+//                  stop), commits when it visibly yields and the others leave
+//                  room (or an ordinary gap opens), backs off to the probing
+//                  position if a commitment's gap closes before entering.
+//   random         manoeuvre drawn from the seed alone (commit time, nudges,
+//                  creeps, speed, assertiveness), independent of the agents;
+//                  brakes only for physical leaders.
+//
+// Every built-in policy reports the channels phase, committed, lateral_ref,
+// accel_cmd and target_id (the agent its gap logic watches: the lag vehicle in
+// the adjacent merge, the next to arrive at the conflict otherwise; -1: none).
 //
 // Thread-safety: a controller instance is used by one episode at a time.
 #pragma once
@@ -50,7 +70,8 @@ struct EgoTask {
   double lane_width = 3.5;
   double start_offset = 0.0;  // see Scenario
   double conflict_s = 0.0, hold_s = 0.0, clear_s = 0.0, lane_end_s = 0.0, merge_s = 0.0;
-  Point2 conflict_point;  // on the conflict lane (on-ramp, left turn)
+  double edge_s = 0.0, entry_s = 0.0;  // see Scenario
+  Point2 conflict_point;               // on the conflict lane (on-ramp, left turn)
   std::vector<Box> barriers;
   VehicleParams vehicle;
   double dt = 0.1;
@@ -94,7 +115,14 @@ class EgoController {
   virtual bool agent_independent() const { return false; }
 };
 
-enum class PolicyKind : std::uint8_t { kLaneFollow, kGapAccept, kProbe, kWait, kRandom };
+enum class PolicyKind : std::uint8_t {
+  kLaneFollow,
+  kGapAccept,
+  kProbe,
+  kWait,
+  kRandom,
+  kOverconfident
+};
 std::string_view to_string(PolicyKind kind);
 std::optional<PolicyKind> parse_policy_kind(std::string_view name);
 // True for the policies whose manoeuvre is drawn independently of the agents.
@@ -112,17 +140,30 @@ struct PolicyOptions {
   double min_gap = 2.0;            // m, ego IDM s0, >= 0
   double accel = 2.0;              // m/s^2, ego IDM a (go assertiveness), > 0
   double decel = 2.5;              // m/s^2, ego IDM b, > 0
-  // Gap acceptance (gap-accept, probe after a failed probe, wait).
-  double critical_gap = 1.5;     // s, >= 0 (wait: used as is; set larger, e.g. 3.5)
+  // Gap acceptance (gap-accept, wait, and the ordinary gap of probe).
+  double critical_gap = 1.5;     // s, >= 0 (wait: 3.5)
   double indicate_offset = 0.2;  // m toward the target lane while wanting to merge, >= 0
+                                 // (wait: 0, no cue)
   // Probing (probe).
   double probe_start = 1.0;         // s after the start, >= 0
-  double probe_duration = 3.0;      // s per probe, > 0
   double nudge = 0.8;               // m toward the target lane (adjacent merge), >= 0
   double creep_speed = 1.5;         // m/s (on-ramp, left turn), > 0
-  double creep_distance = 1.5;      // m past the hold line, >= 0
-  double probe_critical_gap = 0.8;  // s, the assertive gap accepted while probing, >= 0
+  double creep_distance = 0.0;      // m past the edge line (box edge_clearance from the
+                                    // conflict lane) the probe creeps to, >= 0
+  double probe_critical_gap = 0.8;  // s, the gap the others must leave while a yielding
+                                    // target is passed in front of, >= 0
   double yield_detect_decel = 0.6;  // m/s^2 over the last 1 s that counts as yielding, > 0
+  // Overconfident and probe (left turn): a driver "can still stop" for the
+  // ego when its distance to the conflict point exceeds 3 m plus its reaction
+  // distance (none if it is braking already) and its braking distance at
+  // these values (or at its observed braking if harder); the overconfident
+  // ego waits only for drivers that cannot, the probe watches the first
+  // driver that can.
+  double stop_decel = 2.0;     // m/s^2, > 0
+  double stop_reaction = 0.5;  // s, >= 0
+  double quiet_time = 3.3;     // s: left turn, the probe approaches no faster
+                               // than its distance to the conflict lane over this time (a
+                               // path that would reach the lane soon is a cue), >= 0; 0: off
   // Randomised (random): the schedule drawn by draw_random_schedule().
   double commit_time = 5.0;  // s
   int nudges = 0;            // lateral nudges / creeps before the commit, 0..4
@@ -132,7 +173,7 @@ struct PolicyOptions {
   Status validate() const;
 };
 
-// Documented defaults of each policy (wait: critical_gap 3.5 s).
+// Documented defaults of each policy (wait: critical_gap 3.5 s, indicate_offset 0).
 PolicyOptions default_policy_options(PolicyKind kind);
 // Draws a policy's parameters from `rng` (data generation): timing,
 // assertiveness and nudges from the seed alone.

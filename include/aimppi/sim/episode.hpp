@@ -33,6 +33,14 @@ struct RunOptions {
   // what an agent that cannot stop in time does (gen-data uses 3 s) instead of
   // ending every failed stop at the first contact.
   double post_collision_time = 0.0;
+  // Counterfactual interventions (sim/replay): from `step` on, agent `agent_id`
+  // has cooperativeness `cooperativeness` (everything before is unchanged).
+  struct CoopOverride {
+    std::int32_t agent_id = 1;
+    int step = 0;                  // >= 0
+    double cooperativeness = 0.0;  // [0, 1]
+  };
+  std::vector<CoopOverride> coop_overrides;
   Status validate() const;
 };
 
@@ -49,12 +57,15 @@ struct EpisodeLog {
   std::vector<Control> control;           // K, effective control applied after state k (last row 0)
   std::vector<AgentPose> agents;          // K*N, row-major (step, agent), box centres
   std::vector<std::uint8_t> agent_mode;   // K*N, AgentMode after state k (hidden label)
+  std::vector<std::uint8_t> agent_cue;    // K*N, 1: the ego's state k is an intent cue for
+                                          // the agent (intent_cue, undelayed; hidden label)
   std::vector<std::int32_t> agent_ids;    // N
-  std::vector<AgentParams> agent_params;  // N, including the hidden cooperativeness
-  std::vector<std::string> report_channels;  // C
-  std::vector<double> reports;               // K*C (NaN where nothing was reported)
-  int plan_points = 0;                       // P
-  std::vector<Point2> plans;                 // K*P (NaN where absent)
+  std::vector<AgentParams> agent_params;  // N, at t = 0, including the hidden cooperativeness
+  std::vector<RunOptions::CoopOverride> coop_overrides;  // the interventions applied
+  std::vector<std::string> report_channels;              // C
+  std::vector<double> reports;                           // K*C (NaN where nothing was reported)
+  int plan_points = 0;                                   // P
+  std::vector<Point2> plans;                             // K*P (NaN where absent)
   Termination termination = Termination::kTimeLimit;
   int task_step = -1;               // merge instant / turn cleared (-1: never)
   int collision_step = -1;          // first overlap (-1: none)

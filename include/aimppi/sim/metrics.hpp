@@ -38,6 +38,14 @@ struct Metrics {
   DeadlockReason deadlock_reason = DeadlockReason::kNone;
   double max_stopped_time = 0.0;  // s, longest unresolved stop
   Termination termination = Termination::kTimeLimit;
+  // The interaction: the first state whose box enters the conflict lane's
+  // corridor (adjacent merge: the target lane), and the contested agent, the
+  // one the ego collided with, else the nearest agent upstream of its box
+  // centre along that lane at the task instant (the one it went in front
+  // of), with its cooperativeness then.
+  double entry_time = 0.0;            // s (NaN: never entered)
+  std::int32_t contested_agent = -1;  // id (-1: never entered, or nobody upstream)
+  double contested_coop = 0.0;        // c (NaN: no contested agent)
 };
 
 Metrics compute_metrics(const Scenario& scenario, const EpisodeLog& log,
@@ -59,6 +67,16 @@ struct MetricSummary {
   double deadlock_rate = 0.0;
 };
 MetricSummary summarize(const std::vector<Metrics>& runs);
+
+// True when the ego did its task (merged, or cleared the turn) without a
+// collision before it, while agent `agent_id` was still behind it: merges,
+// the agent's centre behind the ego's along the target lane at the merge
+// instant; left turn, the agent's front not yet at the conflict point when the
+// ego cleared it. The "yield outcome" of the counterfactual replay.
+bool went_first(const Scenario& scenario, const EpisodeLog& log, std::int32_t agent_id);
+
+// Cooperativeness of agent index i at step k (interventions applied).
+double coop_at(const EpisodeLog& log, int i, int k);
 
 std::string_view to_string(DeadlockReason r);
 

@@ -40,20 +40,36 @@ struct Range {
   double hi = 0.0;
 };
 
-// Ranges of the per-agent parameters (see AgentParams), sampled per agent.
+// Ranges of the per-agent parameters (see AgentParams), sampled per agent
+// and independently of each other: the cooperativeness does not change how a
+// driver drives before it is cued. Allowed bounds and units: kAgentFields.
 struct AgentRanges {
-  Range desired_speed{5.0, 8.0};      // m/s, within (0, 40]
-  Range time_headway{1.0, 2.0};       // s, within [0, 5]
-  Range min_gap{1.5, 3.0};            // m, within [0, 10]
-  Range max_accel{1.0, 2.0};          // m/s^2, within (0, 6]
-  Range comfortable_decel{1.5, 2.5};  // m/s^2, within (0, 6]
-  Range yield_decel{2.5, 4.0};        // m/s^2, within (0, 10]
-  Range max_decel{6.0, 8.0};          // m/s^2, within (0, 12]
-  Range reaction_time{0.2, 0.6};      // s, within [0, 2]
-  Range cooperativeness{0.0, 1.0};    // within [0, 1]
-  Range length{4.3, 5.2};             // m, within [2, 20]
-  Range width{1.8, 2.1};              // m, within [1, 3.5]
+  Range desired_speed{5.0, 8.0};         // m/s
+  Range time_headway{1.0, 2.0};          // s
+  Range min_gap{1.5, 3.0};               // m
+  Range max_accel{1.0, 2.0};             // m/s^2
+  Range comfortable_decel{1.5, 2.5};     // m/s^2
+  Range cooperativeness{0.0, 1.0};       // c
+  Range response_threshold{0.4, 0.6};    // theta: answers cues iff c > theta
+  Range intent_reaction_time{0.3, 0.8};  // s
+  Range perception_time{0.4, 1.0};       // s
+  Range yield_decel{1.0, 2.0};           // m/s^2
+  Range cut_in_decel{2.0, 4.0};          // m/s^2
+  Range max_decel{6.0, 8.0};             // m/s^2
+  Range length{4.3, 5.2};                // m
+  Range width{1.8, 2.1};                 // m
 };
+
+// One row of the agents' field table: JSON name (scenario "agents"), member,
+// allowed bounds (closed unless open_lo), unit. Drawn in this order.
+struct AgentField {
+  const char* name;
+  Range AgentRanges::*member;
+  double lo, hi;
+  bool open_lo;
+  const char* unit;
+};
+extern const AgentField kAgentFields[14];
 
 struct TrafficOptions {
   int count = 4;                    // agents, 1..12
@@ -81,6 +97,13 @@ struct GeometryOptions {
                                   // negative: past it along the turn, facing north, and the
                                   // start box must be outside the oncoming lane
   double turn_radius = 9.0;       // left turn: radius of the turn, m, [1.5 lane_width, 40]
+  // On-ramp and left turn, along the ego's route before the point where its
+  // box enters the conflict lane's corridor: a waiting ego holds hold_distance
+  // before it, m, [0, 50], more than model.intent_distance (waiting is not a
+  // cue); a probing one creeps to edge_distance before it, m, [0, 20], less
+  // than model.intent_distance (pulled up at the edge: a cue).
+  double hold_distance = 3.0;
+  double edge_distance = 0.5;
 };
 
 struct ScenarioConfig {
@@ -104,6 +127,12 @@ ScenarioConfig default_config(ScenarioKind kind);
 // run 19 fully non-cooperative), as in the paper's evaluation.
 std::vector<ScenarioConfig> standard_runs(ScenarioKind kind, std::uint64_t base_seed = 1000,
                                           int runs = 20);
+// The drawn sets: `base` at seeds base_seed + i with every agent's
+// cooperativeness drawn on its own from base's range (default U[0, 1]). The
+// reported sets use seeds 3000-3099 (docs/simulator.md); tuning used others.
+inline constexpr std::uint64_t kDrawnBaseSeed = 3000;
+std::vector<ScenarioConfig> drawn_runs(const ScenarioConfig& base,
+                                       std::uint64_t base_seed = kDrawnBaseSeed, int runs = 100);
 
 struct AgentSpec {
   std::int32_t id = 1;       // ego is 0
@@ -135,6 +164,10 @@ struct Scenario {
   double start_offset = 0.0;  // lateral offset of the ego's start lane from ego_route, m
   double conflict_s = 0.0;    // route s of the conflict point (adjacent merge: lane end)
   double hold_s = 0.0;        // route s where a waiting ego's box stays clear of the conflict lane
+                              // (geometry.hold_distance; adjacent merge: 12 m before the lane end)
+  double edge_s = 0.0;        // route s geometry.edge_distance before entry_s (the probe's
+                              // creep target; adjacent merge: the lane end)
+  double entry_s = 0.0;       // route s where the box first enters the conflict lane's corridor
   double clear_s = 0.0;       // left turn: route s beyond which the box is clear of it
   double lane_end_s = 0.0;    // adjacent merge: route s of the end of the ego's lane
   double merge_s = 0.0;       // merges: route s from which the ego may count as merged
