@@ -58,5 +58,51 @@ TEST(Stats, BootstrapIsSeededAndBracketsTheEstimate) {
   EXPECT_LT(x.hi - x.lo, 0.4);
 }
 
+TEST(Stats, McNemarIsTheExactBinomialOnDiscordantPairs) {
+  // References: scipy.stats.binom, 2 P[X <= min(b, c)] for X ~ B(b + c, 1/2).
+  EXPECT_NEAR(mcnemar_p(2, 9), 0.0654296875, 1e-12);
+  EXPECT_NEAR(mcnemar_p(9, 2), 0.0654296875, 1e-12);
+  EXPECT_NEAR(mcnemar_p(0, 5), 0.0625, 1e-12);
+  EXPECT_DOUBLE_EQ(mcnemar_p(5, 5), 1.0);
+  EXPECT_DOUBLE_EQ(mcnemar_p(0, 0), 1.0);
+}
+
+TEST(Stats, WilcoxonSignedRankExactAndApproximate) {
+  // References: scipy.stats.wilcoxon (mode "exact"; mode "approx" with the
+  // continuity correction, zeros dropped, ties in the variance).
+  EXPECT_NEAR(wilcoxon_p({1.5, -0.2, 2.1, 0.9, -1.1, 3.0, 0.4, 1.7, -0.5, 2.6}), 0.064453125,
+              1e-12);
+  const std::vector<double> d = {2.4,  -2.2, 0.8, -0.2, -0.1, 0.2, -1.6, 0.2, -0.5, 3.7,
+                                 0.6,  0.0,  0.1, -0.3, -0.7, 0.0, 0.9,  0.2, 1.4,  0.2,
+                                 0.4,  1.9,  0.9, -0.1, 0.2,  0.9, 2.3,  0.1, 0.2,  1.4,
+                                 -0.5, 0.1,  1.3, 1.0,  0.5,  1.1, -2.4, 1.4, -0.6, -1.3};
+  EXPECT_NEAR(wilcoxon_p(d), 0.03992432107303385, 1e-6);
+  EXPECT_DOUBLE_EQ(wilcoxon_p({0.0, 0.0}), 1.0);
+  // Symmetric differences: no evidence either way.
+  EXPECT_DOUBLE_EQ(wilcoxon_p({1.0, -1.0, 2.0, -2.0}), 1.0);
+}
+
+TEST(Stats, HolmAdjustsStepDownInTheGivenOrder) {
+  const std::vector<double> adj = holm({0.01, 0.04, 0.03, 0.5});
+  ASSERT_EQ(adj.size(), 4u);
+  EXPECT_NEAR(adj[0], 0.04, 1e-12);
+  EXPECT_NEAR(adj[1], 0.09, 1e-12);
+  EXPECT_NEAR(adj[2], 0.09, 1e-12);
+  EXPECT_NEAR(adj[3], 0.5, 1e-12);
+  EXPECT_TRUE(holm({}).empty());
+}
+
+TEST(Stats, MeanBootstrapBracketsTheMean) {
+  std::vector<double> v;
+  for (int i = 0; i < 50; ++i) v.push_back(5.0 + std::sin(i * 0.9));
+  v.push_back(std::nan(""));
+  const Interval a = mean_bootstrap(v, 1000, 3), b = mean_bootstrap(v, 1000, 3);
+  EXPECT_EQ(a.lo, b.lo);
+  EXPECT_LT(a.lo, 5.05);
+  EXPECT_GT(a.hi, 4.95);
+  EXPECT_LT(a.hi - a.lo, 0.5);
+  EXPECT_TRUE(std::isnan(mean_bootstrap({std::nan("")}).lo));
+}
+
 }  // namespace
 }  // namespace aimppi::sim
