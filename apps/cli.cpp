@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -83,12 +84,39 @@ std::vector<std::string> Args::get_list(const std::string& name,
   return out;
 }
 
+std::vector<double> Args::get_double_list(const std::string& name,
+                                          const std::vector<double>& fallback, double lo,
+                                          double hi) const {
+  if (!has(name)) return fallback;
+  std::vector<double> out;
+  for (const auto& item : get_list(name, {})) {
+    std::istringstream in(item);
+    double v = 0.0;
+    in >> v;
+    if (!in || !in.eof() || !std::isfinite(v) || v < lo || v > hi) {
+      std::ostringstream msg;
+      msg << "--" << name << ": '" << item << "' must be a number in [" << lo << ", " << hi << "]";
+      throw UsageError{msg.str()};
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
 void Args::reject_unknown(const std::vector<std::string>& known) const {
   for (const auto& [name, value] : values_) {
     if (std::find(known.begin(), known.end(), name) == known.end()) {
       throw UsageError{"unknown option --" + name};
     }
   }
+}
+
+std::string read_text_file(const std::string& path, const std::string& flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UsageError{"--" + flag + " " + path + ": cannot be read"};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 void emit(const Args& args, const nlohmann::json& j, const std::string& text) {

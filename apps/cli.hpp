@@ -30,12 +30,18 @@ class Args {
   // Comma-separated list, e.g. "--methods ours,b1".
   std::vector<std::string> get_list(const std::string& name,
                                     const std::vector<std::string>& fallback) const;
+  // Comma-separated numbers, each in [lo, hi], e.g. "--coop 0,0.5,1".
+  std::vector<double> get_double_list(const std::string& name, const std::vector<double>& fallback,
+                                      double lo, double hi) const;
   // Fails with a UsageError naming the first option not in `known`.
   void reject_unknown(const std::vector<std::string>& known) const;
 
  private:
   std::map<std::string, std::string> values_;
 };
+
+// The contents of a text file; a UsageError naming --flag when it cannot be read.
+std::string read_text_file(const std::string& path, const std::string& flag);
 
 // Prints `j` as one JSON object on stdout when --json was given, otherwise the
 // human-readable `text`.

@@ -36,13 +36,6 @@ every agent's c drawn on its own) and the standard 20-run sweep.
   --json             print the JSON instead of the tables
 )";
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 }  // namespace
 
 int panel(const Args& args) {
@@ -55,6 +48,9 @@ int panel(const Args& args) {
   sim::PanelOptions o;
   const fs::path config_dir =
       args.get_string("config-dir", (fs::path(AIMPPI_SOURCE_DIR) / "scenarios" / "eval").string());
+  if (args.has("config-dir") && !fs::is_directory(config_dir)) {
+    throw UsageError{"--config-dir " + config_dir.string() + ": not a folder"};
+  }
   for (const auto& name :
        args.get_list("scenarios", {"adjacent-merge", "onramp-merge", "left-turn"})) {
     const auto kind = sim::parse_scenario_kind(name);
@@ -62,7 +58,8 @@ int panel(const Args& args) {
     sim::ScenarioConfig c = sim::default_config(*kind);
     const fs::path file = config_dir / (name + ".json");
     if (fs::exists(file)) {
-      if (Status s = sim::scenario_from_json(read_text(file), c, &c); !s) {
+      if (Status s = sim::scenario_from_json(read_text_file(file.string(), "config-dir"), c, &c);
+          !s) {
         throw UsageError{file.string() + ": " + std::string(s.message())};
       }
     }
@@ -77,18 +74,11 @@ int panel(const Args& args) {
     }
   }
   o.runs = static_cast<int>(args.get_int("runs", o.runs, 1, 10000));
-  o.base_seed = static_cast<std::uint64_t>(args.get_int("base-seed", 3000, 0, 1LL << 40));
+  o.base_seed =
+      static_cast<std::uint64_t>(args.get_int("base-seed", sim::kDrawnBaseSeed, 0, 1LL << 40));
   o.sweep_runs = static_cast<int>(args.get_int("sweep-runs", o.sweep_runs, 0, 1000));
-  if (args.has("coop-grid")) {
-    o.coop_grid.clear();
-    for (const auto& v : args.get_list("coop-grid", {})) {
-      try {
-        o.coop_grid.push_back(std::stod(v));
-      } catch (const std::exception&) {
-        throw UsageError{"--coop-grid: '" + v + "' is not a number"};
-      }
-    }
-  }
+  o.coop_grid = args.get_double_list("coop-grid", o.coop_grid, 0.0, 1.0);
+  if (o.sweep_runs == 1) throw UsageError{"--sweep-runs = 1: must be 0 or at least 2"};
   o.threads = static_cast<int>(args.get_int("jobs", 0, 0, 256));
   if (Status s = o.validate(); !s) throw UsageError{std::string(s.message())};
   sim::PanelResult r;
@@ -99,9 +89,15 @@ int panel(const Args& args) {
   const std::string json = r.to_json(), md = r.to_markdown();
   if (args.has("out")) {
     const fs::path out = args.get_string("out", "");
-    fs::create_directories(out);
-    std::ofstream(out / "panel.json") << json << "\n";
-    std::ofstream(out / "panel.md") << md;
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    std::ofstream fj(out / "panel.json"), fm(out / "panel.md");
+    fj << json << "\n";
+    fm << md;
+    if (ec || !fj || !fm) {
+      std::cerr << "aimppi panel: --out " << out.string() << ": cannot write the files\n";
+      return 1;
+    }
   }
   std::cout << (args.flag("json") ? json + "\n" : md);
   return 0;

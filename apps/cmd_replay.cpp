@@ -37,14 +37,6 @@ whether the ego went first in front of that agent, collided, did its task.
   --json            one JSON object
 )";
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError{"--config " + path + ": cannot be read"};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 sim::PolicyKind policy_arg(const Args& args, const char* name, const char* fallback) {
   const std::string v = args.get_string(name, fallback);
   const auto kind = sim::parse_policy_kind(v);
@@ -73,25 +65,16 @@ int replay(const Args& args) {
     if (std::filesystem::exists(p)) config_file = p.string();
   }
   if (!config_file.empty()) {
-    if (Status s = sim::scenario_from_json(read_text(config_file), config, &config); !s) {
+    if (Status s = sim::scenario_from_json(read_text_file(config_file, "config"), config, &config);
+        !s) {
       throw UsageError{"--config " + config_file + ": " + std::string(s.message())};
     }
   }
   config.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0, 1LL << 62));
   const sim::PolicyKind policy = policy_arg(args, "policy", "probe");
   const sim::PolicyKind plan = policy_arg(args, "plan", "overconfident");
-  std::vector<double> coops;
-  for (const auto& v : args.get_list(
-           "coop", {"0", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9", "1"})) {
-    try {
-      coops.push_back(std::stod(v));
-    } catch (const std::exception&) {
-      throw UsageError{"--coop: '" + v + "' is not a number"};
-    }
-    if (!(coops.back() >= 0.0 && coops.back() <= 1.0)) {
-      throw UsageError{"--coop: " + v + " must lie in [0, 1]"};
-    }
-  }
+  const std::vector<double> coops = args.get_double_list(
+      "coop", {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0}, 0.0, 1.0);
 
   sim::Situation situation;
   const sim::PolicyOptions po = sim::default_policy_options(policy);
@@ -108,14 +91,10 @@ int replay(const Args& args) {
   if (args.has("agent")) {
     agent = static_cast<std::int32_t>(args.get_int("agent", 1, 1, 1 << 20));
   } else {
-    sim::ReplayOutcome first;
-    if (Status s = sim::replay(situation, plan, -1, -1.0, &first); !s) {
-      std::cerr << "aimppi replay: " << s.message() << "\n";
-      return 1;
-    }
-    agent = first.contested_agent >= 0 ? first.contested_agent : situation.target;
-    if (agent < 0) {
-      std::cerr << "aimppi replay: the plan goes in front of nobody; name one with --agent\n";
+    Status st;
+    agent = sim::replay_target(situation, plan, &st);
+    if (!st) {
+      std::cerr << "aimppi replay: " << st.message() << "\n";
       return 1;
     }
   }

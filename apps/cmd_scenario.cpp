@@ -29,14 +29,6 @@ std::string fmt(double v, const char* unit, int prec = 2) {
   return s.str();
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError{"--config " + path + ": cannot be read"};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 const char* kRunScenarioHelp = R"(usage: aimppi run --scenario NAME [options]
 
 One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
@@ -90,7 +82,7 @@ int run_scenario(const Args& args) {
   sim::ScenarioConfig config = sim::default_config(*kind);
   if (args.has("config")) {
     const std::string path = args.get_string("config", "");
-    if (Status s = sim::scenario_from_json(read_file(path), config, &config); !s) {
+    if (Status s = sim::scenario_from_json(read_text_file(path, "config"), config, &config); !s) {
       throw UsageError{"--config " + path + ": " + std::string(s.message())};
     }
   }

@@ -32,7 +32,8 @@ Status check(const char* field, double v, double lo, double hi, bool open_lo = f
 }
 
 // Distance the ego covers within `t` at constant acceleration (stopping, not
-// reversing, when braking).
+// reversing, when braking): an ego that speeds up toward the lane, even from
+// rest, shows its intent; one braking to stop short of it does not.
 double projected_distance(double v, double a, double t) {
   v = std::max(v, 0.0);
   if (a < 0.0 && v < -a * t) return v * v / (-2.0 * a);
@@ -48,14 +49,13 @@ double time_to_cover(double d, double v, double accel, double speed_floor) {
 }
 }  // namespace
 
-const ModelField kModelFields[16] = {
+const ModelField kModelFields[15] = {
     {"lateral_intrusion", &MrIdmModel::lateral_intrusion, 0.0, 1.0, false, "m"},
     {"attention_distance", &MrIdmModel::attention_distance, 0.0, 200.0, false, "m"},
     {"intent_gap", &MrIdmModel::intent_gap, 0.0, 3.0, false, "m"},
     {"intent_lateral_speed", &MrIdmModel::intent_lateral_speed, 0.0, 5.0, false, "m/s"},
     {"intent_distance", &MrIdmModel::intent_distance, 0.0, 20.0, false, "m"},
     {"projection_time", &MrIdmModel::projection_time, 0.0, 10.0, false, "s"},
-    {"lateral_speed_floor", &MrIdmModel::lateral_speed_floor, 0.0, 5.0, true, "m/s"},
     {"speed_floor", &MrIdmModel::speed_floor, 0.0, 5.0, true, "m/s"},
     {"merger_accel", &MrIdmModel::merger_accel, 0.0, 6.0, false, "m/s^2"},
     {"merge_slack", &MrIdmModel::merge_slack, -10.0, 10.0, false, "s"},
@@ -111,6 +111,12 @@ Status AgentParams::validate() const {
   if (!(s = check("agent.yield_decel", yield_decel, 0.0, 10.0, true))) return s;
   if (!(s = check("agent.cut_in_decel", cut_in_decel, 0.0, 12.0, true))) return s;
   if (!(s = check("agent.max_decel", max_decel, 0.0, 12.0, true))) return s;
+  if (!(yield_decel <= cut_in_decel && cut_in_decel <= max_decel)) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "agent.yield_decel = %g, cut_in_decel = %g, max_decel = %g: must be "
+                          "in increasing order (comfortable, cut-in, emergency braking)",
+                          yield_decel, cut_in_decel, max_decel);
+  }
   if (!(s = check("agent.length", length, 0.5, 30.0, true))) return s;
   return check("agent.width", width, 0.3, 5.0, true);
 }
@@ -175,7 +181,7 @@ bool intent_cue(const SimLane& lane, const MrIdmModel& model, const EgoView& vie
     const Frenet fe = lane.center.project({view.box.x, view.box.y});
     if (std::abs(fe.s - agent_s) >= model.attention_distance) return false;
     const double g = corridor_clearance(lane, view.box);
-    const double v_lat = (corridor_clearance(lane, view.box_before) - g) / 0.3;  // toward the lane
+    const double v_lat = (corridor_clearance(lane, view.box_before) - g) / view.before_dt;
     return g < model.intent_gap || v_lat > model.intent_lateral_speed;
   }
   // Merge or crossing: the ego near the conflict point, the agent before it.
@@ -206,7 +212,7 @@ bool yield_gate(const SimLane& lane, const AgentParams& p, const MrIdmModel& mod
     half_extents(e.seen.box, fe.heading, &lon, &lat);
     if (fe.s - lon > front - (st.yielding ? 1.0 : 0.0)) return true;
     const double g = corridor_clearance(lane, e.seen.box);
-    const double v_lat = (corridor_clearance(lane, e.seen.box_before) - g) / 0.3;
+    const double v_lat = (corridor_clearance(lane, e.seen.box_before) - g) / e.seen.before_dt;
     return fe.s + lon > front && (e.seen.speed > 1.0 || v_lat > model.intent_lateral_speed);
   }
   if (conflict.kind == ConflictKind::kMerge) {
@@ -275,7 +281,7 @@ AgentDecision decide_agent(const SimLane& lane, const AgentParams& p, const Agen
   AgentDecision out;
   const double half_len = 0.5 * p.length;
   const double v = st.v;
-  IdmParams idm = p.idm;
+  IdmParams idm = p.idm;  // blocking shortens the headway to the own (agent) leader only
 
   // Intent: cue, response (c > theta, fixed per agent), and the yield state.
   double a_virtual = kInf;
@@ -296,7 +302,7 @@ AgentDecision decide_agent(const SimLane& lane, const AgentParams& p, const Agen
       // Once the ego it lets in is physically coming into its lane, a
       // yielding driver brakes as hard as it must.
       if (corridor_clearance(lane, ego->now.box) < 0.0) cap = p.max_decel;
-      a_virtual = std::max(idm_accel(idm, v, gap_v, v_virtual), -cap);
+      a_virtual = std::max(idm_accel(p.idm, v, gap_v, v_virtual), -cap);
       if (!open) a_virtual = std::min(a_virtual, -p.yield_decel);
       out.mode = AgentMode::kYield;
       out.yielding = true;
@@ -324,7 +330,7 @@ AgentDecision decide_agent(const SimLane& lane, const AgentParams& p, const Agen
     if (ahead && out.ego_ahead_steps > seen_after && gap_e < gap) {
       const double bound =
           out.ego_ahead_steps > seen_after + follow_steps ? p.max_decel : p.cut_in_decel;
-      a = std::min(a, std::max(idm_accel(idm, v, gap_e, v_e), -bound));
+      a = std::min(a, std::max(idm_accel(p.idm, v, gap_e, v_e), -bound));
       out.leader_id = ego->now.id;
       if (out.mode != AgentMode::kYield) out.mode = AgentMode::kFollowEgo;
     }

@@ -88,7 +88,7 @@ EpisodeSpec draw_episode_spec(const DataGenOptions& o, int index) {
   // agent a predictor learns that any agent stops for an intruding ego,
   // whatever its cooperativeness, and a planner using it cuts in front of
   // agents that will not yield.
-  const double brake = rng.uniform(1.5, 4.0);
+  const double brake = rng.uniform(2.0, 4.0);  // >= yield_decel (1-2), <= max_decel (6-8)
   a.cut_in_decel = {brake, brake + 1.0};
   c.ego.initial_speed = rng.uniform(0.0, 8.0);
   c.ego.target_speed = rng.uniform(4.0, 9.0);

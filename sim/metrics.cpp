@@ -205,9 +205,11 @@ Metrics compute_metrics(const Scenario& sc, const EpisodeLog& log, const MetricO
 
 double coop_at(const EpisodeLog& log, int i, int k) {
   double c = log.agent_params[static_cast<std::size_t>(i)].cooperativeness;
+  int at = -1;  // the latest override in effect at k
   for (const auto& o : log.coop_overrides) {
-    if (o.agent_id == log.agent_ids[static_cast<std::size_t>(i)] && o.step <= k) {
+    if (o.agent_id == log.agent_ids[static_cast<std::size_t>(i)] && o.step <= k && o.step >= at) {
       c = o.cooperativeness;
+      at = o.step;
     }
   }
   return c;
@@ -215,7 +217,7 @@ double coop_at(const EpisodeLog& log, int i, int k) {
 
 bool went_first(const Scenario& sc, const EpisodeLog& log, std::int32_t agent_id) {
   const Metrics m = compute_metrics(sc, log);
-  if (!m.task_done) return false;
+  if (!m.task_done || m.collision) return false;
   const int k = static_cast<int>(std::llround(m.task_time / log.dt));
   int i = -1;
   for (int j = 0; j < log.num_agents; ++j) i = log.agent_ids[j] == agent_id ? j : i;

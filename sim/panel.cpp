@@ -11,6 +11,7 @@
 
 #include "aimppi/sim/episode.hpp"
 #include "aimppi/sim/metrics.hpp"
+#include "aimppi/sim/random.hpp"
 #include "aimppi/sim/replay.hpp"
 
 namespace aimppi::sim {
@@ -23,6 +24,8 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 struct RunRecord {
   Status status;
   Metrics metrics;
+  double target_coop = kNan;   // c of the policy's target when it committed (NaN: never)
+  bool hit_target = false;     // the collision was with that target
   bool has_situation = false;  // probe runs: a first cue with a target
   Situation situation;
   bool target_positive = false;        // the target's c >= 0.5
@@ -37,6 +40,33 @@ double mean_decel(const EpisodeLog& log, int i, int a, int b) {
   return (log.agent(a, i).speed - log.agent(b, i).speed) / ((b - a) * log.dt);
 }
 
+int channel(const EpisodeLog& log, const char* name) {
+  const auto it = std::find(log.report_channels.begin(), log.report_channels.end(), name);
+  return it == log.report_channels.end() ? -1 : static_cast<int>(it - log.report_channels.begin());
+}
+
+// The agent the policy decided to go in front of, fixed before the outcome:
+// its reported target at the first committed step.
+void target_at_commitment(const EpisodeLog& log, RunRecord* r) {
+  const int committed = channel(log, "committed"), target = channel(log, "target_id");
+  if (committed < 0 || target < 0) return;
+  const std::size_t c = log.report_channels.size();
+  const auto report = [&](int k, int ch) {
+    return log.reports[static_cast<std::size_t>(k) * c + static_cast<std::size_t>(ch)];
+  };
+  int k0 = -1;
+  for (int k = 0; k + 1 < log.num_steps && k0 < 0; ++k) {
+    if (report(k, committed) > 0.5) k0 = k;
+  }
+  if (k0 < 0 || k0 + 1 >= log.num_steps) return;
+  const double id = report(k0, target);
+  for (int i = 0; i < log.num_agents; ++i) {
+    if (log.agent_ids[static_cast<std::size_t>(i)] != static_cast<std::int32_t>(id)) continue;
+    r->target_coop = coop_at(log, i, k0);
+    r->hit_target = r->metrics.collision && r->metrics.collided_with == log.agent_ids[i];
+  }
+}
+
 RunRecord run_one(const ScenarioConfig& config, PolicyKind policy, double window) {
   RunRecord r;
   Scenario sc;
@@ -46,6 +76,7 @@ RunRecord run_one(const ScenarioConfig& config, PolicyKind policy, double window
   EpisodeLog log;
   if (!(r.status = run_episode(sc, *controller, RunOptions(), config.seed, &log))) return r;
   r.metrics = compute_metrics(sc, log);
+  target_at_commitment(log, &r);
   if (policy != PolicyKind::kProbe) return r;
   if (!situation_from_log(config, policy, po, log, &r.situation)) return r;
   int i = -1;
@@ -70,6 +101,7 @@ PolicyRow policy_row(const std::string& scenario, PolicyKind policy, const std::
   row.policy = std::string(to_string(policy));
   row.set = set;
   int ok = 0, col = 0, dl = 0, nd = 0, n = 0, low = 0, low_col = 0, high = 0, high_col = 0;
+  int t_low = 0, t_low_col = 0, t_high = 0, t_high_col = 0, hit = 0;
   double tt = 0.0;
   for (const RunRecord& r : runs) {
     if (!r.status) {
@@ -87,6 +119,10 @@ PolicyRow policy_row(const std::string& scenario, PolicyKind policy, const std::
       if (m.contested_coop <= o.low_coop) ++low, low_col += m.collision;
       if (m.contested_coop >= o.high_coop) ++high, high_col += m.collision;
     }
+    if (!std::isnan(r.target_coop)) {
+      if (r.target_coop <= o.low_coop) ++t_low, t_low_col += m.collision;
+      if (r.target_coop >= o.high_coop) ++t_high, t_high_col += m.collision, hit += r.hit_target;
+    }
   }
   row.runs = n;
   row.success = rate(ok, n);
@@ -95,6 +131,9 @@ PolicyRow policy_row(const std::string& scenario, PolicyKind policy, const std::
   row.not_done = rate(nd, n);
   row.collision_low_c = rate(low_col, low);
   row.collision_high_c = rate(high_col, high);
+  row.target_low_c = rate(t_low_col, t_low);
+  row.target_high_c = rate(t_high_col, t_high);
+  row.target_high_c_hit = hit;
   row.task_time_mean = ok > 0 ? tt / ok : kNan;
   return row;
 }
@@ -140,6 +179,35 @@ SituationReplay replay_situation(const Situation& s, PolicyKind plan, std::int32
   return out;
 }
 
+// Bootstrap interval of the replay AUC resampling whole situations (their
+// grid values are a fixed design, not independent draws): pairs come in
+// blocks of `block` per situation.
+Interval auc_cluster_bootstrap(const std::vector<double>& score, const std::vector<bool>& label,
+                               std::size_t block, int resamples, std::uint64_t seed) {
+  const std::size_t m = block > 0 ? score.size() / block : 0;
+  if (m == 0) return {kNan, kNan};
+  Rng rng(seed);
+  std::vector<double> values, s;
+  std::vector<bool> l;
+  for (int r = 0; r < resamples; ++r) {
+    s.clear();
+    l.clear();
+    for (std::size_t i = 0; i < m; ++i) {
+      const std::size_t j = rng.index(static_cast<std::uint32_t>(m));
+      s.insert(s.end(), score.begin() + j * block, score.begin() + (j + 1) * block);
+      l.insert(l.end(), label.begin() + j * block, label.begin() + (j + 1) * block);
+    }
+    const double a = auc(s, l);
+    if (!std::isnan(a)) values.push_back(a);
+  }
+  if (values.empty()) return {kNan, kNan};
+  std::sort(values.begin(), values.end());
+  const auto at = [&](double q) {
+    return values[static_cast<std::size_t>(q * static_cast<double>(values.size() - 1))];
+  };
+  return {at(0.025), at(0.975)};
+}
+
 std::vector<ReplayRow> replay_rows(const std::string& scenario, const std::vector<RunRecord>& runs,
                                    const PanelOptions& o) {
   std::vector<const Situation*> situations;
@@ -150,13 +218,9 @@ std::vector<ReplayRow> replay_rows(const std::string& scenario, const std::vecto
   std::vector<SituationReplay> done[2];
   for (auto& d : done) d.resize(situations.size());
   tbb::parallel_for(std::size_t{0}, situations.size(), [&](std::size_t j) {
-    // The target: the agent the assertive plan goes in front of (or hits)
-    // with the true c, else the probe's target; both plans are judged
-    // against it.
-    ReplayOutcome first;
-    if (!replay(*situations[j], plans[0], -1, -1.0, &first)) return;
-    const std::int32_t target =
-        first.contested_agent >= 0 ? first.contested_agent : situations[j]->target;
+    // Both plans are judged against the assertive plan's target.
+    const std::int32_t target = replay_target(*situations[j], plans[0]);
+    if (target < 0) return;
     for (int p = 0; p < 2; ++p) {
       done[p][j] = replay_situation(*situations[j], plans[p], target, o.coop_grid);
     }
@@ -170,7 +234,10 @@ std::vector<ReplayRow> replay_rows(const std::string& scenario, const std::vecto
     std::vector<double> score;
     std::vector<bool> label;
     for (const SituationReplay& r : done[p]) {
-      if (!r.ok) continue;
+      if (!r.ok) {
+        ++row.errors;
+        continue;
+      }
       ++row.situations;
       row.collisions += r.collisions;
       for (std::size_t g = 0; g < o.coop_grid.size(); ++g) {
@@ -182,7 +249,8 @@ std::vector<ReplayRow> replay_rows(const std::string& scenario, const std::vecto
     for (double& w : row.went_first) w = row.situations > 0 ? w / row.situations : kNan;
     row.pairs = static_cast<int>(score.size());
     row.auc = auc(score, label);
-    row.auc_ci = auc_bootstrap(score, label, 1000, 13 + static_cast<std::uint64_t>(p));
+    row.auc_ci = auc_cluster_bootstrap(score, label, o.coop_grid.size(), 1000,
+                                       13 + static_cast<std::uint64_t>(p));
     rows.push_back(row);
   }
   return rows;
@@ -230,6 +298,8 @@ Status run_panel(const PanelOptions& o, PanelResult* out) {
   if (Status s = o.validate(); !s) return s;
   PanelResult result;
   result.coop_grid = o.coop_grid;
+  result.low_coop = o.low_coop;
+  result.high_coop = o.high_coop;
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     for (const ScenarioConfig& base : o.bases) {
@@ -311,6 +381,9 @@ std::string PanelResult::to_json() const {
                              {"not_done", rate_json(r.not_done)},
                              {"collision_low_c", rate_json(r.collision_low_c)},
                              {"collision_high_c", rate_json(r.collision_high_c)},
+                             {"collision_target_low_c", rate_json(r.target_low_c)},
+                             {"collision_target_high_c", rate_json(r.target_high_c)},
+                             {"collision_target_high_c_with_target", r.target_high_c_hit},
                              {"task_time_mean", r.task_time_mean}});
   }
   j["classifier"] = nlohmann::json::array();
@@ -333,7 +406,8 @@ std::string PanelResult::to_json() const {
                            {"auc", r.auc},
                            {"auc_ci", {r.auc_ci.lo, r.auc_ci.hi}},
                            {"went_first", r.went_first},
-                           {"collisions", r.collisions}});
+                           {"collisions", r.collisions},
+                           {"errors", r.errors}});
   }
   return j.dump(2);
 }
@@ -341,16 +415,20 @@ std::string PanelResult::to_json() const {
 std::string PanelResult::to_markdown() const {
   std::ostringstream m;
   m << "| scenario | set | policy | success | collision | deadlock | not done | collision, "
-       "contested c <= 0.3 | collision, contested c >= 0.7 | task time [s] |\n"
-    << "|---|---|---|---|---|---|---|---|---|---|\n";
+       "contested c low | collision, contested c high | collision, target c low | collision, "
+       "target c high | task time [s] |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const PolicyRow& r : policies) {
     m << "| " << r.scenario << " | " << r.set << " | " << r.policy << " | " << pct(r.success)
       << " | " << pct(r.collision) << " | " << pct(r.deadlock) << " | " << pct(r.not_done) << " | "
-      << pct(r.collision_low_c) << " | " << pct(r.collision_high_c) << " | "
-      << num(r.task_time_mean) << (r.errors ? " (errors: " + std::to_string(r.errors) + ")" : "")
-      << " |\n";
+      << pct(r.collision_low_c) << " | " << pct(r.collision_high_c) << " | " << pct(r.target_low_c)
+      << " | " << pct(r.target_high_c) << " | " << num(r.task_time_mean)
+      << (r.errors ? " (errors: " + std::to_string(r.errors) + ")" : "") << " |\n";
   }
-  m << "\n| scenario | probe situations | AUC before the cue | AUC after 2 s of it |\n"
+  m << "\n(c low: <= " << num(low_coop, 1) << ", high: >= " << num(high_coop, 1)
+    << "; contested: the agent hit, else gone in front of; target: the policy's target when it "
+       "committed)\n";
+  m << "\n| scenario | probe situations | AUC before the cue | AUC after the cue |\n"
     << "|---|---|---|---|\n";
   for (const ClassifierRow& r : classifier) {
     m << "| " << r.scenario << " | " << r.situations << " | " << num(r.auc_before) << " ["
@@ -360,12 +438,12 @@ std::string PanelResult::to_markdown() const {
   }
   m << "\n| scenario | plan | situations | AUC of went-first for c >= 0.5 | went first at c =";
   for (double c : coop_grid) m << " " << num(c, 1);
-  m << " | collisions |\n|---|---|---|---|---|---|\n";
+  m << " | collisions | errors |\n|---|---|---|---|---|---|---|\n";
   for (const ReplayRow& r : replay) {
     m << "| " << r.scenario << " | " << r.plan << " | " << r.situations << " | " << num(r.auc)
       << " [" << num(r.auc_ci.lo) << ", " << num(r.auc_ci.hi) << "] |";
     for (double w : r.went_first) m << " " << num(w);
-    m << " | " << r.collisions << " |\n";
+    m << " | " << r.collisions << " | " << r.errors << " |\n";
   }
   return m.str();
 }

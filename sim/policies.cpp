@@ -95,12 +95,8 @@ class BuiltinPolicy final : public EgoController {
     }
     d_ref_ = task.start_offset;
     phase_ = Phase::kApproach;
-    // Lane-follow drives through at once on the on-ramp and in the left turn,
-    // overconfident on the on-ramp (it merges into the stream as if the
-    // driver behind it yields).
-    const bool through = kind_ == PolicyKind::kLaneFollow ||
-                         (kind_ == PolicyKind::kOverconfident && task.task == TaskKind::kMerge);
-    if (through && !adjacent()) phase_ = Phase::kCommitted;
+    // Lane-follow drives through at once on the on-ramp and in the left turn.
+    if (kind_ == PolicyKind::kLaneFollow && !adjacent()) phase_ = Phase::kCommitted;
     return Status::ok();
   }
 
@@ -160,6 +156,7 @@ class BuiltinPolicy final : public EgoController {
 
  private:
   bool adjacent() const { return task_.kind == ScenarioKind::kAdjacentMerge; }
+  bool on_ramp() const { return task_.kind == ScenarioKind::kOnrampMerge; }
 
   std::int32_t target_id() const {
     if (adjacent()) return lane_.lag_id;
@@ -249,11 +246,14 @@ class BuiltinPolicy final : public EgoController {
   }
 
   // Time the ego needs from here to clear the conflict (on-ramp, left turn).
+  // (at most at the curve speed cap on the way there: the turn is slow)
   double clear_time() const {
     const double goal = task_.task == TaskKind::kTurn
                             ? task_.clear_s
                             : task_.conflict_s + 0.5 * task_.vehicle.length + 1.0;
-    return time_to_cover(goal - s_c_, v_, o_.accel, task_.target_speed * o_.speed_scale);
+    const double v_max =
+        std::min(task_.target_speed * o_.speed_scale, curve_speed_cap(goal - s_c_));
+    return time_to_cover(goal - s_c_, v_, o_.accel, v_max);
   }
 
   // Gap acceptance under constant-velocity prediction with critical gap t_c.
@@ -332,7 +332,9 @@ class BuiltinPolicy final : public EgoController {
         if (time_ >= o_.commit_time) phase_ = Phase::kCommitted;
         return;
       case PolicyKind::kOverconfident:
-        if (room_ok()) phase_ = Phase::kCommitted;
+        // On the on-ramp it drives down at speed and commits at its hold line,
+        // as if the driver behind it there will yield.
+        if (on_ramp() ? s_c_ >= task_.hold_s - 0.5 : room_ok()) phase_ = Phase::kCommitted;
         return;
       case PolicyKind::kGapAccept:
       case PolicyKind::kWait:
@@ -386,9 +388,10 @@ class BuiltinPolicy final : public EgoController {
     return task_.start_offset + toward * shift;
   }
 
-  double curve_speed_cap() const {
+  // Speed cap sqrt(a_lat / curvature) over the next `ahead` metres of route.
+  double curve_speed_cap(double ahead = 15.0) const {
     double kappa = 0.0;
-    for (double ds = 0.0; ds < 15.0; ds += 1.0) {
+    for (double ds = 0.0; ds < ahead; ds += 1.0) {
       const double h0 = task_.route.heading_at(s_c_ + ds);
       const double h1 = task_.route.heading_at(s_c_ + ds + 1.0);
       kappa = std::max(kappa, std::abs(wrap_angle(h1 - h0)));
@@ -424,7 +427,8 @@ class BuiltinPolicy final : public EgoController {
     const VehicleParams& vp = task_.vehicle;
     double hold = 0.0, creep_cap = kInf;
     stop_line(&hold, &creep_cap);
-    const bool holding = phase_ != Phase::kCommitted && kind_ != PolicyKind::kLaneFollow;
+    const bool holding = phase_ != Phase::kCommitted && kind_ != PolicyKind::kLaneFollow &&
+                         !(kind_ == PolicyKind::kOverconfident && on_ramp());
     double v_des = std::min(task_.target_speed * o_.speed_scale, curve_speed_cap());
     // The probe approaches quietly: no path that would reach the conflict
     // lane soon before it creeps up to the edge.

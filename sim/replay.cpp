@@ -104,6 +104,12 @@ Status replay(const Situation& s, PolicyKind plan, std::int32_t agent_id, double
   if (coop >= 0.0) ro.coop_overrides.push_back({agent_id, s.step, coop});
   EpisodeLog log;
   if (Status st = run_episode(sc, *controller, ro, s.config.seed, &log); !st) return st;
+  if (s.step + 1 >= log.num_steps) {
+    return Status::format(StatusCode::kInvalidInput,
+                          "replay: the situation's step %d is not before the episode's end (%d "
+                          "states)",
+                          s.step, log.num_steps);
+  }
   const Metrics m = compute_metrics(sc, log);
   out->went_first = went_first(sc, log, agent_id);
   out->collision = m.collision;
@@ -111,6 +117,14 @@ Status replay(const Situation& s, PolicyKind plan, std::int32_t agent_id, double
   out->contested_agent = m.contested_agent;
   if (log_out != nullptr) *log_out = std::move(log);
   return Status::ok();
+}
+
+std::int32_t replay_target(const Situation& s, PolicyKind plan, Status* status) {
+  ReplayOutcome first;
+  const Status st = replay(s, plan, -1, -1.0, &first);
+  if (status != nullptr) *status = st;
+  if (!st) return -1;
+  return first.contested_agent >= 0 ? first.contested_agent : s.target;
 }
 
 }  // namespace aimppi::sim

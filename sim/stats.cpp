@@ -27,7 +27,7 @@ Interval percentile_interval(std::vector<double>* values, double level) {
 }  // namespace
 
 Interval wilson(int k, int n, double z) {
-  if (n <= 0) return {0.0, 1.0};
+  if (n <= 0 || k < 0 || k > n) return {0.0, 1.0};
   const double p = static_cast<double>(k) / n;
   const double z2 = z * z;
   const double denom = 1.0 + z2 / n;
@@ -38,6 +38,9 @@ Interval wilson(int k, int n, double z) {
 
 double auc(const std::vector<double>& score, const std::vector<bool>& label) {
   if (score.size() != label.size()) return kNan;
+  for (double x : score) {
+    if (std::isnan(x)) return kNan;  // no order: the sort below needs one
+  }
   // Rank-sum with average ranks for ties: O(n log n).
   std::vector<std::size_t> order(score.size());
   std::iota(order.begin(), order.end(), std::size_t{0});

@@ -29,7 +29,8 @@ EgoView ego_view(const Scenario& sc, const EpisodeLog& log, int k, int delay) {
   view.box = ego_box(sc.vehicle, seen);
   view.box_before = ego_box(sc.vehicle, log.ego[before]);
   view.speed = seen.speed;
-  view.accel = now > before ? (seen.speed - log.ego[before].speed) / ((now - before) * kDt) : 0.0;
+  view.before_dt = now > before ? static_cast<double>(now - before) * kDt : 0.3;
+  view.accel = now > before ? (seen.speed - log.ego[before].speed) / view.before_dt : 0.0;
   view.route_s = sc.ego_route.project({view.box.x, view.box.y}).s;
   view.cleared = conflict_cleared(sc, seen);
   return view;
@@ -229,9 +230,11 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
       log.control.push_back(Control{});
       log.reports.insert(log.reports.end(), channels, nan);
       log.plans.insert(log.plans.end(), plan_points, Point2{nan, nan});
+      const EgoView last = ego_view(sc, log, k, 0);
       for (int i = 0; i < n; ++i) {
-        log.agent_mode.push_back(static_cast<std::uint8_t>(agents[i].mode));
-        log.agent_cue.push_back(0);
+        log.agent_mode.push_back(static_cast<std::uint8_t>(agents[i].mode));  // no new decision
+        log.agent_cue.push_back(intent_cue(*lanes[i], sc.config.model, last, sc.agents[i].conflict,
+                                           agents[i].s, 0.5 * params[i].length));
       }
       break;
     }

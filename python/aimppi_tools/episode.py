@@ -8,8 +8,9 @@ An episode file is a NumPy .npz archive (see docs/simulator.md):
   ego_control  (K, 2)    float64  effective accel [m/s^2], steering rate [rad/s] after step k
   agents       (K, N, 4) float32  box centre x, y, heading, speed
   agent_mode   (K, N)    uint8    hidden label: 0 free, 1 yield, 2 follow_ego, 3 block, 4 ignore
+  agent_cue    (K, N)    uint8    hidden label: 1 where the ego's state is an intent cue for it
   agent_ids    (N,)      int32
-  agent_params (N, 12)   float64  names in meta["agent_param_names"]
+  agent_params (N, 15)   float64  names in meta["agent_param_names"]
   agent_coop   (N,)      float64  hidden cooperativeness c in [0, 1]
   reports      (K, C)    float64  controller channels, names in meta["report_channels"]
   plans        (K, P, 2) float32  planned path (planner controller only)

@@ -95,7 +95,10 @@ class Panel(unittest.TestCase):
         self.assertIn("--policies", r.stderr)
         r = run("panel", "--coop-grid", "0,2")
         self.assertEqual(r.returncode, 2)
-        self.assertIn("coop_grid", r.stderr)
+        self.assertIn("--coop-grid", r.stderr)
+        r = run("panel", "--config-dir", os.path.join(WORK, "no-such-folder"))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--config-dir", r.stderr)
 
 
 class Replay(unittest.TestCase):
@@ -123,6 +126,13 @@ class Replay(unittest.TestCase):
         r = run("replay", "--scenario", "left-turn", "--seed", "1", "--plan", "fly")
         self.assertEqual(r.returncode, 2)
         self.assertIn("--plan", r.stderr)
+        r = run("replay", "--scenario", "left-turn", "--seed", "1", "--coop", "0.5abc")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--coop", r.stderr)
+        r = run("replay", "--scenario", "left-turn", "--seed", "1", "--step", "100000",
+                "--agent", "1")
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("episode's end", r.stderr)
 
 
 if __name__ == "__main__":

@@ -89,6 +89,7 @@ TEST(IntentCue, PulledUpAtTheEdgeOrApproachingOnAPathThatReachesTheLane) {
   EXPECT_TRUE(cue(40.0, 4.0, 0.0));    // 10 m away at 4 m/s: 12 m within 3 s
   EXPECT_FALSE(cue(40.0, 4.0, -1.0));  // ... braking to stop within 8 m
   EXPECT_FALSE(cue(40.0, 2.0, 0.0));   // 6 m within 3 s: not yet
+  EXPECT_TRUE(cue(40.0, 2.0, 1.0));    // ... but speeding up: 10.5 m
   EXPECT_FALSE(cue(15.0, 8.0, 0.0));   // 45 m from the conflict point (> attention_distance)
   // The agent already past the conflict point: not its business.
   v.route_s = 49.5;
@@ -149,6 +150,40 @@ TEST(Response, ACrossingDriverStopsIfItStillCanBrakingAtLeastAtItsYieldDecel) {
   // 12 m from the stop point at 9 m/s needs 3.4 m/s^2 > cut_in_decel: it goes on.
   EXPECT_EQ(decide(0.9, 12.0 + 1.0 + 2.0).mode, AgentMode::kIgnore);
   EXPECT_EQ(decide(0.1, 30.0).mode, AgentMode::kIgnore);  // no block at a crossing
+}
+
+// On-ramp: the merger's box projected onto the main lane. An answering
+// driver behind it yields when the merger would reach the merge point before
+// it or within merge_slack after; one whose front is ahead of the merger's
+// projected front lets it merge behind.
+TEST(Response, AMergeIsYieldedToByTheDriverItWouldGoInFrontOf) {
+  const SimLane lane = straight_lane();
+  const EgoConflict merge{ConflictKind::kMerge, 250.0, 60.0, 45.0};
+  EgoPerception e;
+  e.now = VehicleSnapshot{0, Box{230.0, -4.0, 0.3, 4.8, 2.0}, 5.0};  // on the ramp beside x 230
+  e.view.box = e.now.box;
+  e.view.box_before = e.now.box;
+  e.view.speed = 5.0;
+  e.view.route_s = 40.0;  // 20 m before the merge point: t_ego = 2.86 s at 1.5 m/s^2 from 5 m/s
+  e.seen = e.view;
+  const auto decide = [&](double s_agent, double v) {
+    AgentState st = state_at(s_agent, v);
+    e.self_s_seen = s_agent;
+    e.self_v_seen = v;
+    return decide_agent(lane, params(0.9), st, MrIdmModel(), {}, 1, &e, merge, kDt);
+  };
+  // 225 m: front 227.4 behind the merger's projected front 232.4, t_self =
+  // 22.6 / 8 = 2.8 s > 2.86 - 1.5: yields, and the gap is not open yet.
+  const AgentDecision behind = decide(225.0, 8.0);
+  EXPECT_EQ(behind.mode, AgentMode::kYield);
+  EXPECT_LE(behind.accel, -1.5 + 1e-9);
+  // 231 m: front 233.4 ahead of the merger's front: it goes on.
+  EXPECT_EQ(decide(231.0, 8.0).mode, AgentMode::kIgnore);
+  // 150 m: t_self = 97.6 / 8 = 12.2 s: the merger is there long before; the
+  // room is open (t_self >= t_ego + merge_slack), so no forced braking.
+  const AgentDecision far = decide(150.0, 8.0);
+  EXPECT_EQ(far.mode, AgentMode::kYield);
+  EXPECT_GT(far.accel, -1.5);
 }
 
 TEST(Response, TheLowestDriversCloseTheGapToTheirLeader) {
@@ -292,32 +327,57 @@ TEST(HiddenType, DriversOfEveryCDriveAlikeUntilTheEgosCue) {
   }
 }
 
-// Left turn, one oncoming car, the ego creeping to the edge: a cooperative
-// car (c = 1) answers exactly its intent reaction time (0.5 s) after the
-// cue and slows within a second (here from far away, so gently: the stop is
-// comfortable); a non-cooperative one (c = 0) keeps its speed.
+// Left turn, one oncoming car 20-50 m from its stop point when the ego,
+// waiting at its hold line, starts to creep to the edge at t = 4 s (a
+// scripted creep: the random policy with one creep and no commitment): a
+// cooperative car (c = 1) answers exactly its intent reaction time (0.5 s)
+// after the cue and slows within a second; a non-cooperative one (c = 0)
+// keeps its speed.
 TEST(Response, ACooperativeDriverAnswersTheCreepWithinItsReactionTime) {
+  PolicyOptions po = default_policy_options(PolicyKind::kRandom);
+  po.commit_time = 1000.0;
+  po.nudges = 1;
+  po.nudge_time[0] = 4.0;
+  po.nudge_duration[0] = 1000.0;
+  po.nudge_amount[0] = 1.4;  // creeps 2.8 m past the hold line: 0.2 m before the entry
   for (double coop : {0.0, 1.0}) {
     ScenarioConfig c = fixed(ScenarioKind::kLeftTurn, coop);
     c.traffic.count = 1;
-    c.traffic.arrival_offset = {2.0, 2.0};
+    c.traffic.arrival_offset = {4.0, 4.0};
+    c.ego.initial_speed = 0.0;
+    {
+      // At rest on the hold line (a start behind it would be a cue: the
+      // ego speeding up toward the lane).
+      Scenario probe;
+      c.geometry.approach_length = 0.0;
+      ASSERT_TRUE(build_scenario(c, &probe).is_ok());
+      const Box b0 = ego_box(probe.vehicle, probe.ego_start);
+      c.geometry.approach_length = -(probe.hold_s - probe.ego_route.project({b0.x, b0.y}).s);
+    }
     c.agents.desired_speed = {9.0, 9.0};
     c.agents.intent_reaction_time = {0.5, 0.5};
     c.agents.yield_decel = {1.5, 1.5};
     c.traffic.initial_speed_ratio = {1.0, 1.0};
     Scenario sc;
-    const EpisodeLog log =
-        run(c, PolicyKind::kProbe, default_policy_options(PolicyKind::kProbe), &sc);
+    const EpisodeLog log = run(c, PolicyKind::kRandom, po, &sc);
     const int k_cue = first_cue(log);
+    SCOPED_TRACE("c = " + std::to_string(coop) + ", cue at " + std::to_string(k_cue));
+    ASSERT_GE(k_cue, 40);
     ASSERT_LT(k_cue + 30, log.num_steps);
+    // The car's front 20-50 m before the conflict point then (it could stop).
+    const SimLane* lane = sc.road.find(sc.conflict_lane);
+    const AgentPose& at = log.agent(k_cue, 0);
+    const double dist = sc.agents[0].conflict.s_agent - lane->center.project({at.x, at.y}).s -
+                        0.5 * sc.agents[0].params.length;
+    ASSERT_GT(dist, 20.0);
+    ASSERT_LT(dist, 50.0);
     const double v0 = log.agent(k_cue + 5, 0).speed;
     const double v1 = log.agent(k_cue + 15, 0).speed;  // 1 s after the reaction time
-    SCOPED_TRACE("c = " + std::to_string(coop));
     if (coop > 0.5) {
       EXPECT_EQ(log.agent_mode[static_cast<std::size_t>(k_cue + 4)], 0);
       EXPECT_EQ(log.agent_mode[static_cast<std::size_t>(k_cue + 5)],
                 static_cast<std::uint8_t>(AgentMode::kYield));
-      EXPECT_GT(v0 - v1, 0.5) << v0 << " -> " << v1;
+      EXPECT_GT(v0 - v1, 1.2) << v0 << " -> " << v1;
     } else {
       EXPECT_LT(std::abs(v0 - v1), 0.1);
     }
@@ -425,6 +485,9 @@ TEST(Model, FieldTableValidatesEveryConstant) {
   m.block_headway_scale = 0.0;  // (0, 1]
   EXPECT_FALSE(m.validate().is_ok());
   AgentParams p;
+  p.cut_in_decel = 8.0;  // above max_decel 7
+  EXPECT_NE(std::string(p.validate().message()).find("increasing order"), std::string::npos);
+  p = AgentParams();
   p.response_threshold = 1.5;
   EXPECT_NE(std::string(p.validate().message()).find("agent.response_threshold"),
             std::string::npos);

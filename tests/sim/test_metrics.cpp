@@ -73,6 +73,41 @@ TEST(Metrics, MergeTimeGapVelocityAndDistance) {
   EXPECT_FALSE(m.deadlock);
 }
 
+// The same merge with a second agent 10 m ahead of the ego in the target
+// lane: the ego went in front of agent 1 (behind it at the merge instant),
+// not of agent 2; agent 1 is the contested one, with its c (and the c an
+// intervention gave it from step 10 on).
+TEST(Metrics, ContestedAgentAndWentFirst) {
+  const Scenario sc = adjacent_scenario();
+  const double off = sc.vehicle.center_offset();
+  EpisodeLog log = blank_log(sc, 61, 2);
+  log.agent_params[0].cooperativeness = 0.2;
+  log.agent_params[1].cooperativeness = 0.9;
+  log.coop_overrides.push_back({1, 10, 0.7});
+  for (int k = 0; k < 61; ++k) {
+    log.ego[k] = EgoState{0.5 * k, k < 30 ? 3.5 : 0.0, 0.0, 5.0, 0.0};
+    const double ego_rear = log.ego[k].x + off - 2.4;
+    agent(log, k, 0) = AgentPose{ego_rear - 6.0 - 2.4, 0.0, 0.0, 5.0};
+    agent(log, k, 1) = AgentPose{ego_rear + 4.8 + 10.0 + 2.4, 0.0, 0.0, 5.0};
+  }
+  const Metrics m = compute_metrics(sc, log);
+  ASSERT_TRUE(m.task_done);
+  EXPECT_NEAR(m.entry_time, 3.0, 1e-12);  // the box jumps into the target lane at step 30
+  EXPECT_EQ(m.contested_agent, 1);
+  EXPECT_DOUBLE_EQ(m.contested_coop, 0.7);
+  EXPECT_DOUBLE_EQ(coop_at(log, 0, 9), 0.2);
+  EXPECT_TRUE(went_first(sc, log, 1));
+  EXPECT_FALSE(went_first(sc, log, 2));
+  // A collision with agent 2 (moved onto the ego at step 50, after the
+  // merge): the contested agent is the one hit, and nobody was gone in front of.
+  agent(log, 50, 1) = AgentPose{log.ego[50].x + off, 0.0, 0.0, 5.0};
+  const Metrics hit = compute_metrics(sc, log);
+  EXPECT_TRUE(hit.collision);
+  EXPECT_EQ(hit.contested_agent, 2);
+  EXPECT_DOUBLE_EQ(hit.contested_coop, 0.9);
+  EXPECT_FALSE(went_first(sc, log, 1));
+}
+
 TEST(Metrics, MergeMustBeHeldForOneSecond) {
   const Scenario sc = adjacent_scenario();
   EpisodeLog log = blank_log(sc, 50, 0);

@@ -67,7 +67,8 @@ struct AgentParams {
                                       // only after this long
   double yield_decel = 1.5;           // m/s^2, (0, 10]: strongest braking when yielding
   double cut_in_decel = 3.0;          // m/s^2, (0, 12]: strongest braking for the ego newly
-                                      // in the lane ahead (until it has led follow_time)
+                                      // in the lane ahead (until it has led follow_time);
+                                      // yield_decel <= cut_in_decel <= max_decel
   double max_decel = 7.0;             // m/s^2, (0, 12]: emergency braking for a vehicle it
                                       // already follows (other agents, the ego after follow_time)
   double length = 4.8;                // m
@@ -76,7 +77,7 @@ struct AgentParams {
 };
 
 // Constants of the interaction model shared by all agents (scenario JSON
-// "model"). Defaults, bounds and units are in kModelFields (one table).
+// "model"): defaults here, bounds and units in kModelFields.
 struct MrIdmModel {
   double lateral_intrusion = 0.5;     // m: a box this far inside the corridor is physically there
                                       // (about where it enters the path a 2 m wide car sweeps)
@@ -89,7 +90,6 @@ struct MrIdmModel {
                                       // to entering the corridor is a cue (pulled up at the edge)
   double projection_time = 3.0;       // s: approach cue: the ego's path at constant
                                       // acceleration reaches the corridor within this time
-  double lateral_speed_floor = 0.3;   // m/s: floor of the lateral speed in the time to enter
   double speed_floor = 0.1;           // m/s: floor of speeds in times to the conflict
   double merger_accel = 1.5;          // m/s^2: the ego's time to the conflict assumes it
                                       // speeds up at this rate
@@ -117,7 +117,7 @@ struct ModelField {
   bool open_lo;
   const char* unit;
 };
-extern const ModelField kModelFields[16];
+extern const ModelField kModelFields[15];
 
 // What an agent does with respect to the ego at one step (logged per step; a
 // label for analysis, never shown to the ego's controller).
@@ -142,12 +142,13 @@ struct VehicleSnapshot {
 
 // The ego as one agent's intent rule sees it (delayed by intent_reaction_time).
 struct EgoView {
-  Box box;               // at t - intent_reaction_time
-  Box box_before;        // 0.3 s earlier still (lateral speed)
-  double speed = 0.0;    // m/s
-  double accel = 0.0;    // m/s^2, speed change over those 0.3 s
-  double route_s = 0.0;  // arc length of the box centre along the ego's route
-  bool cleared = false;  // the ego has passed the conflict with its whole box
+  Box box;                 // at t - intent_reaction_time
+  Box box_before;          // up to 0.3 s earlier still (lateral speed, speed change)
+  double before_dt = 0.3;  // s from box_before to box (> 0; shorter at the start)
+  double speed = 0.0;      // m/s
+  double accel = 0.0;      // m/s^2, speed change over before_dt
+  double route_s = 0.0;    // arc length of the box centre along the ego's route
+  bool cleared = false;    // the ego has passed the conflict with its whole box
 };
 
 // The ego's conflict with one agent's path, fixed by the scenario.

@@ -19,11 +19,11 @@
 //                  committed, brakes only for physical leaders.
 //   gap-accept     indicates (a small lateral offset toward the target lane)
 //                  and commits when the gaps exceed a critical time gap.
-//   wait           cautious: no cue (no offset, waits at the hold line where
-//                  its box is hold_clearance from the conflict lane) and
+//   wait           cautious: no cue (no offset, waits at the hold line,
+//                  geometry.hold_distance before entering the conflict lane) and
 //                  commits only on a long critical gap under constant-velocity
 //                  prediction.
-//   probe          from a seeded start time nudges toward the target lane
+//   probe          from probe_start on nudges toward the target lane
 //                  (slowing to creep_speed), drives down the ramp toward the
 //                  edge of the main lane, or creeps to the edge of the
 //                  oncoming lane after a quiet approach (each a cue), watches
@@ -148,8 +148,8 @@ struct PolicyOptions {
   double probe_start = 1.0;         // s after the start, >= 0
   double nudge = 0.8;               // m toward the target lane (adjacent merge), >= 0
   double creep_speed = 1.5;         // m/s (on-ramp, left turn), > 0
-  double creep_distance = 0.0;      // m past the edge line (box edge_clearance from the
-                                    // conflict lane) the probe creeps to, >= 0
+  double creep_distance = 0.0;      // m past the edge line (geometry.edge_distance before
+                                    // entering the conflict lane) the probe creeps to, >= 0
   double probe_critical_gap = 0.8;  // s, the gap the others must leave while a yielding
                                     // target is passed in front of, >= 0
   double yield_detect_decel = 0.6;  // m/s^2 over the last 1 s that counts as yielding, > 0

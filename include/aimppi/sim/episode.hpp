@@ -56,7 +56,8 @@ struct EpisodeLog {
   std::vector<EgoState> ego;              // K, rear-axle states
   std::vector<Control> control;           // K, effective control applied after state k (last row 0)
   std::vector<AgentPose> agents;          // K*N, row-major (step, agent), box centres
-  std::vector<std::uint8_t> agent_mode;   // K*N, AgentMode after state k (hidden label)
+  std::vector<std::uint8_t> agent_mode;   // K*N, AgentMode after state k (hidden label; the
+                                          // last row repeats the one before: no decision)
   std::vector<std::uint8_t> agent_cue;    // K*N, 1: the ego's state k is an intent cue for
                                           // the agent (intent_cue, undelayed; hidden label)
   std::vector<std::int32_t> agent_ids;    // N

@@ -68,8 +68,8 @@ struct MetricSummary {
 };
 MetricSummary summarize(const std::vector<Metrics>& runs);
 
-// True when the ego did its task (merged, or cleared the turn) without a
-// collision before it, while agent `agent_id` was still behind it: merges,
+// True when the ego did its task (merged, or cleared the turn) and never
+// collided, while agent `agent_id` was still behind it: merges,
 // the agent's centre behind the ego's along the target lane at the merge
 // instant; left turn, the agent's front not yet at the conflict point when the
 // ego cleared it. The "yield outcome" of the counterfactual replay.

@@ -50,7 +50,10 @@ struct PolicyRow {
   std::string scenario, policy, set;  // set: "drawn" or "sweep"
   int runs = 0;
   Rate success, collision, deadlock, not_done;  // not_done: no collision, task not done
-  Rate collision_low_c, collision_high_c;       // by the contested agent's c
+  Rate collision_low_c, collision_high_c;       // by the contested agent's c (outcome-based)
+  Rate target_low_c, target_high_c;             // by the c of the policy's target when it
+                                                // committed (fixed before the outcome)
+  int target_high_c_hit = 0;                    // of those high-c collisions, with that target
   double task_time_mean = 0.0;                  // s over the successful runs (NaN: none)
   int errors = 0;
 };
@@ -70,9 +73,10 @@ struct ReplayRow {
   std::string scenario, plan;  // plan: "overconfident" (assertive) or "wait" (passive)
   int situations = 0, pairs = 0;
   double auc = 0.0;
-  Interval auc_ci;                 // bootstrap 95 % over the pairs
+  Interval auc_ci;                 // bootstrap 95 %, resampling situations
   std::vector<double> went_first;  // per coop_grid value: share of situations
   int collisions = 0;              // over all pairs
+  int errors = 0;                  // situations whose replay failed (left out)
 };
 
 struct PanelResult {
@@ -80,6 +84,7 @@ struct PanelResult {
   std::vector<ClassifierRow> classifier;
   std::vector<ReplayRow> replay;
   std::vector<double> coop_grid;
+  double low_coop = 0.3, high_coop = 0.7;  // the bins of the collision splits
   std::string to_json() const;
   std::string to_markdown() const;
 };

@@ -59,4 +59,9 @@ struct ReplayOutcome {
 Status replay(const Situation& s, PolicyKind plan, std::int32_t agent_id, double coop,
               ReplayOutcome* out, EpisodeLog* log = nullptr);
 
+// The agent whose c a replay of `s` under `plan` varies: the one the plan goes
+// in front of (or hits) with the true c (Metrics::contested_agent), else the
+// situation's target; -1 with the status when the replay fails.
+std::int32_t replay_target(const Situation& s, PolicyKind plan, Status* status = nullptr);
+
 }  // namespace aimppi::sim

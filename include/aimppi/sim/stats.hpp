@@ -17,16 +17,17 @@ struct Interval {
 };
 
 // Wilson score interval of k successes in n trials at normal quantile z
-// (1.96: 95 %). n = 0 gives [0, 1].
+// (1.96: 95 %). n = 0 (or k outside [0, n]) gives [0, 1].
 Interval wilson(int k, int n, double z = 1.96);
 
 // AUC of `score` for `label` (true = positive): the probability that a random
 // positive scores higher than a random negative, ties counting one half.
-// NaN when either class is empty. Sizes must match (else NaN).
+// NaN when either class is empty, a score is NaN or the sizes differ.
 double auc(const std::vector<double>& score, const std::vector<bool>& label);
 
 // Percentile bootstrap interval of the AUC (resampling the pairs with
-// replacement, `resamples` times, seeded); [NaN, NaN] when undefined.
+// replacement, `resamples` times, seeded; resamples with an empty class are
+// left out); [NaN, NaN] when undefined.
 Interval auc_bootstrap(const std::vector<double>& score, const std::vector<bool>& label,
                        int resamples = 1000, std::uint64_t seed = 1, double level = 0.95);
 
