@@ -166,12 +166,13 @@ class BuiltinPolicy final : public EgoController {
 
   // The driver the ego would have to go in front of: at a crossing the first
   // that can still stop for it; at a merge the first that would reach the
-  // merge point after the ego (less a second).
+  // merge point after the ego less merge_margin (about the agents' own
+  // merge_slack: the earlier ones pass ahead).
   const Arrival* target() const {
     const bool merge = task_.task == TaskKind::kMerge;
     const double t_merge = merge ? merge_time() : 0.0;
     for (const Arrival& a : arrivals_) {
-      if (merge ? a.dist / std::max(a.v, 0.1) >= t_merge - 1.0 : a.can_stop) return &a;
+      if (merge ? a.dist / std::max(a.v, 0.1) >= t_merge - o_.merge_margin : a.can_stop) return &a;
     }
     return nullptr;
   }

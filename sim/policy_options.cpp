@@ -65,6 +65,7 @@ Status PolicyOptions::validate() const {
            {"yield_detect_decel", yield_detect_decel, true},
            {"stop_decel", stop_decel, true},
            {"stop_reaction", stop_reaction, false},
+           {"merge_margin", merge_margin, false},
            {"quiet_time", quiet_time, false},
            {"commit_time", commit_time, false}};
   for (const auto& x : f) {
