@@ -47,9 +47,33 @@ double percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
+const char* kRunHelp = R"(usage: aimppi run [--scenario path-tracking] [options]
+       aimppi run --scenario adjacent-merge|onramp-merge|left-turn [options]
+
+The first form (the default) is the path-tracking demo of the MPPI core: the
+ego starts beside a route (a straight, a 90-degree curve, a straight) and
+must converge onto it and follow it at the target speed.
+  --seed N          planner seed (default 1)
+  --duration S      simulated seconds (default 20)
+  --offset M        initial lateral offset (default 2 m)
+  --speed V         target speed (default 8 m/s)
+  --samples M       MPPI samples (default 1024)
+  --threads T       planner threads (default: all cores)
+  --plot FILE       write a PNG of the episode
+  --json            one JSON object on standard output
+
+The second form runs one closed-loop simulator episode; its options
+(--policy, --method, --seed, --coop, --config, ...) are listed by
+  aimppi run --scenario NAME --help
+)";
+
 }  // namespace
 
 int run_path_tracking(const Args& args) {
+  if (args.flag("help")) {
+    std::cout << kRunHelp;
+    return 0;
+  }
   args.reject_unknown(
       {"scenario", "seed", "plot", "json", "duration", "offset", "samples", "threads", "speed"});
   PlannerOptions opt;

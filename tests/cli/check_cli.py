@@ -24,6 +24,17 @@ class Cli(unittest.TestCase):
         for cmd in ("run", "gen-data", "bench"):
             self.assertIn(cmd, r.stdout)
 
+    def test_run_help_names_both_forms(self):
+        for args in (["run", "--help"], ["run", "--scenario", "path-tracking", "--help"]):
+            r = run(*args)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("usage: aimppi run", r.stdout)
+            self.assertIn("path-tracking", r.stdout)
+            self.assertIn("--scenario adjacent-merge|onramp-merge|left-turn", r.stdout)
+        r = run("run", "--scenario", "left-turn", "--help")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("--policy", r.stdout)
+
     def test_run_json(self):
         r = run("run", "--duration", "6", "--json")
         self.assertEqual(r.returncode, 0, r.stderr)
