@@ -1,6 +1,7 @@
 #include "aimppi/planner.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -23,9 +24,49 @@ struct Planner::Impl {
   std::unique_ptr<detail::CycleGraph> graph;
   Plan plan;
   const kernels::KernelTable* kernels = nullptr;
+  // Held by plan() and reset() for their whole run: a second thread that
+  // finds it taken gets a busy plan instead of racing on the buffers.
+  std::atomic<bool> in_use{false};
 
   Status setup(int threads);
+  const Plan& run_cycle(const Scene& scene);
+  const Plan& busy_plan(const Scene& scene) const;
 };
+
+namespace {
+
+// Takes the planner's guard for one call; taken() is false when another
+// thread holds it.
+// Every cycle that ends past its budget says so, degraded or not (the
+// budget only lowers the clusters; the fixed stages can still overrun it).
+void flag_overrun(const BudgetOptions& budget, Plan& plan) {
+  const double total = plan.diagnostics.times.total_ms;
+  if (budget.cycle_ms <= 0.0 || total <= budget.cycle_ms) return;
+  plan.over_budget = true;
+  if (plan.status.is_ok()) {
+    plan.status =
+        Status::format(StatusCode::kBudgetExceeded, "budget.cycle_ms = %g: the cycle took %.2f ms",
+                       budget.cycle_ms, total);
+  }
+}
+
+class Guard {
+ public:
+  explicit Guard(std::atomic<bool>& flag)
+      : flag_(flag), taken_(!flag.exchange(true, std::memory_order_acquire)) {}
+  ~Guard() {
+    if (taken_) flag_.store(false, std::memory_order_release);
+  }
+  Guard(const Guard&) = delete;
+  Guard& operator=(const Guard&) = delete;
+  bool taken() const { return taken_; }
+
+ private:
+  std::atomic<bool>& flag_;
+  bool taken_;
+};
+
+}  // namespace
 
 Status Planner::Impl::setup(int threads) {
   detail::InteractionStage* ia = nullptr;
@@ -82,18 +123,51 @@ const char* Planner::kernel_isa() const {
   return impl_->kernels->isa;
 }
 
-void Planner::reset() {
+Status Planner::reset() {
+  Guard guard(impl_->in_use);
+  if (!guard.taken()) {
+    return Status(StatusCode::kBusy,
+                  "planner: reset() while another thread runs plan() or reset()");
+  }
   if (impl_->setup_status) impl_->core.reset();
+  return Status::ok();
 }
 
 const Plan& Planner::plan(const Scene& scene) {
+  Guard guard(impl_->in_use);
+  return guard.taken() ? impl_->run_cycle(scene) : impl_->busy_plan(scene);
+}
+
+// The braking fallback for a call that found the planner in use. It cannot
+// touch the planner's own Plan (the other thread is writing it), so it lives
+// in the calling thread's storage: sized on a thread's first busy call (the
+// only allocation, on a path that is a caller's error), valid until that
+// thread's next busy call.
+const Plan& Planner::Impl::busy_plan(const Scene& scene) const {
+  thread_local Plan busy;
+  const auto steps = static_cast<std::size_t>(effective.mppi.steps);
+  if (busy.controls.size() != steps) {
+    busy.controls.assign(steps, Control{});
+    busy.trajectory.assign(steps + 1, EgoState{});
+  }
+  busy.diagnostics = Diagnostics{};
+  detail::make_fallback_plan(effective.vehicle, effective.fallback, effective.mppi.dt, scene.ego,
+                             Status(StatusCode::kBusy,
+                                    "planner: plan() called while another thread runs plan() or "
+                                    "reset() on the same planner; one thread per planner"),
+                             busy);
+  return busy;
+}
+
+const Plan& Planner::Impl::run_cycle(const Scene& scene) {
   using Clock = std::chrono::steady_clock;
-  Impl& m = *impl_;
+  Impl& m = *this;
   const auto t0 = Clock::now();
   auto& times = m.plan.diagnostics.times;
   times = {};
   m.plan.diagnostics.intent_count = 0;
   m.plan.degraded = false;
+  m.plan.over_budget = false;
   if (!m.setup_status) {
     detail::make_fallback_plan(m.effective.vehicle, m.effective.fallback, m.effective.mppi.dt,
                                scene.ego, m.setup_status, m.plan);
@@ -107,6 +181,7 @@ const Plan& Planner::plan(const Scene& scene) {
                                s, m.plan);
   }
   times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  flag_overrun(m.options.budget, m.plan);
   return m.plan;
 }
 

@@ -85,6 +85,18 @@ struct CostRows {
 // Footprints for the collision risk: each vehicle is a union of circles of
 // one radius centred on its heading axis at the given longitudinal offsets
 // from its reference point (m; ego: rear axle, agents: box centre).
+//
+// Accuracy of the risk path: with d the float distance between the centres
+// of the nearest circle pair and R = ego_radius + agent_radius (float), the
+// kernels form the rim offset t = (d - R) / sigma from d - R (exact in float
+// near the rim) rather than as a - b from separately rounded a = d / sigma
+// and b = R / sigma, whose rounding (b * 6e-8 each) moved P by up to 4e-6 at
+// large b. Over the domain b = R / sigma in (0, kDiskMaxB], any d >= 0, P
+// then matches 1 - Q1(d / sigma, R / sigma) evaluated in double from the
+// same (d, R, sigma) to 1e-6 absolute (tests/kernels/test_risk.cpp,
+// RiskPath*), with or without the table.
+inline constexpr double kDiskMaxB = 200.0;
+
 struct RiskGeometry {
   static constexpr int kMaxCircles = 4;
   int ego_circles = 3;
@@ -93,25 +105,33 @@ struct RiskGeometry {
   int agent_circles = 3;
   float agent_offsets[kMaxCircles] = {};
   float agent_radius = 1.2f;
-  float sigma = 0.5f;  // m, isotropic position std of every mixture component
-  // Optional table of the disk probability at b = (ego_radius +
-  // agent_radius) / sigma: table[j] = P(a_j, b), a_j = j / table_inv_step (a
-  // in units of sigma), linearly interpolated; a beyond the last entry gives
-  // 0 (build it with build_disk_table). Null: the exact quadrature per
-  // component. The geometry is fixed per planner, so the table is built once
-  // at setup and replaces a 20-node quadrature by two loads and a lerp.
+  // m, isotropic position std of every mixture component. Double: the
+  // table's b = R / sigma is formed from it in double (a float sigma alone
+  // would move b by up to b * 6e-8).
+  double sigma = 0.5;
+  // Optional table of the disk probability at b = R / sigma over the rim
+  // offset t = a - b (units of sigma): table[table_rim + j] = P(b + j /
+  // table_inv_step, b) for integer j, linearly interpolated; t below the
+  // first entry takes the first (P within 1e-9 of 1 there), t beyond the
+  // last gives 0. Built with build_disk_table. Null: the exact quadrature
+  // per component. The geometry is fixed per planner, so the table is built
+  // once at setup and replaces a 20-node quadrature by two loads and a lerp.
   const float* table = nullptr;
   int table_size = 0;
+  int table_rim = 0;  // index of t = 0
   float table_inv_step = 0.0f;
 };
 
-// Entries build_disk_table writes for radius b (units of sigma) at
-// `per_sigma` entries per sigma: up to a = b + 6.5, where P is below 1e-9.
-int disk_table_size(float b, int per_sigma);
-// table[j] = P(j / per_sigma, b) from the double-precision reference, the
-// last entry 0. Linear interpolation errs by at most max|P''| / (8 per_sigma^2)
+// Layout of the table for radius b (units of sigma, b > 0) at `per_sigma`
+// entries per sigma: t from -(min(b, 6.5) + 1 / per_sigma) (a = 0, or deep
+// inside where P is 1 to 1e-9) to 6.5 + 1 / per_sigma, where P is below
+// 1e-9; the last entry is 0.
+int disk_table_rim(double b, int per_sigma);
+int disk_table_size(double b, int per_sigma);
+// Fills table[0 .. size) (size = disk_table_size) from the double-precision
+// reference. Linear interpolation errs by at most max|P''| / (8 per_sigma^2)
 // (tests/kernels/test_risk.cpp measures it: below 3e-7 at 512 per sigma).
-void build_disk_table(float b, int per_sigma, float* table, int size);
+void build_disk_table(double b, int per_sigma, float* table, int size);
 
 struct WeightsSummary {
   float min_cost = 0.0f;    // rho
@@ -168,9 +188,10 @@ struct KernelTable {
 
   // p[i] = P(|X - c| <= R) for X ~ N(mu, sigma^2 I) in the plane, with
   // a[i] = |mu - c| / sigma and b[i] = R / sigma: p = 1 - Q1(a, b) (Marcum Q
-  // of order 1). Accurate to 1e-6 absolute for a, b in [0, 200] (tested
-  // against Boost's non-central chi-squared CDF); a NaN input gives NaN,
-  // b <= 0 gives 0, negative a is taken as |a|.
+  // of order 1), at the float a and b given. Accurate to 1e-6 absolute for
+  // a, b in [0, 200] (tested against Boost's non-central chi-squared CDF);
+  // a NaN input gives NaN, b <= 0 gives 0, negative a is taken as |a|.
+  // mixture_risk does not call it: it integrates from the rim offset.
   void (*disk_probability)(const float* a, const float* b, int n, float* p);
 
   // Collision probability of n ego poses (lanes: ex, ey, and the heading as

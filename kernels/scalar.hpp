@@ -66,8 +66,13 @@ void scalar_mixture_risk(const RiskGeometry& g, const float* ex, const float* ey
                          const float* as, const float* w, int hyps, float* p, float* survival);
 // The scalar disk probability in double (scalar_disk.cpp), for tests.
 double disk_probability_reference(double a, double b);
-// Linear interpolation in g.table at a (units of sigma); 0 beyond it.
-double disk_table_lookup(const RiskGeometry& g, double a);
+// The same from a and the gap b - a (units of sigma), for a gap formed
+// without cancellation; a >= 0 (negative a is taken as |a|).
+double disk_probability_gap(double a, double gap);
+// Linear interpolation in g.table at the rim offset t = a - b (units of
+// sigma, float as the SIMD variants compute it); 0 beyond the table, the
+// first entry below it, NaN for NaN.
+double disk_table_lookup(const RiskGeometry& g, float t);
 void scalar_weighted_sum(const float* w, const float* rows, int n, int row_count, int stride,
                          float* out);
 

@@ -39,9 +39,17 @@ double disk_probability_reference(double a, double b) {
   if (!(a == a) || !(b == b)) return NAN;
   a = std::fabs(a);
   if (b <= 0.0) return 0.0;
+  return disk_probability_gap(a, b - a);
+}
+
+// The window's upper end is the gap b - a itself, so a gap formed without
+// cancellation (from R - d) keeps its precision at any a.
+double disk_probability_gap(double a, double gap) {
+  if (!(a == a) || !(gap == gap)) return NAN;
+  a = std::fabs(a);
   // Window in u = x - a: [max(-6.5, -a), min(b - a, 6.5)].
   const double lo = -a > -kDiskHalfWidth ? -a : -kDiskHalfWidth;
-  const double hi = b - a < kDiskHalfWidth ? b - a : kDiskHalfWidth;
+  const double hi = gap < kDiskHalfWidth ? gap : kDiskHalfWidth;
   if (hi <= lo) return 0.0;
   const double half = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
   double sum = 0.0;

@@ -24,18 +24,20 @@ inline Floats<A> clenshaw_batch(const float (&c)[N], const Floats<A>& x) {
   return xsimd::fms(x, b1, b2) + F(c[0]);
 }
 
+// P from a >= 0 and the gap b - a (units of sigma): the window's upper end
+// is the gap itself, so a gap formed without cancellation (from R - d, see
+// RiskGeometry) keeps its precision at any a.
 template <class A>
-inline Floats<A> disk_batch(Floats<A> a, const Floats<A>& b) {
+inline Floats<A> disk_gap_batch(const Floats<A>& a, const Floats<A>& gap) {
   using F = Floats<A>;
-  a = xsimd::abs(a);
-  const auto nan = xsimd::isnan(a) | xsimd::isnan(b);
+  const auto nan = xsimd::isnan(a) | xsimd::isnan(gap);
   // The window in u = x - a: computing u directly (not x - a at x ~ 100)
   // keeps the Gaussian factor exact to float precision for large a.
   const F half_width(kDiskHalfWidth);
   const F lo = xsimd::max(-half_width, -a);
-  const F hi = xsimd::min(b - a, half_width);
+  const F hi = xsimd::min(gap, half_width);
   const auto live = (hi > lo) & !nan;
-  const F dead = xsimd::select(nan, a + b, F(0.0f));
+  const F dead = xsimd::select(nan, a + gap, F(0.0f));
   if (!xsimd::any(live)) return dead;
   const F half = F(0.5f) * (hi - lo), mid = F(0.5f) * (hi + lo);
   F sum(0.0f);
@@ -60,6 +62,13 @@ inline Floats<A> disk_batch(Floats<A> a, const Floats<A>& b) {
   }
   const F p = clamp<A>(half * sum, F(0.0f), F(1.0f));
   return xsimd::select(live, p, dead);
+}
+
+template <class A>
+inline Floats<A> disk_batch(Floats<A> a, const Floats<A>& b) {
+  a = xsimd::abs(a);
+  // b - a is exact in float where it matters (Sterbenz: a, b within 2x).
+  return disk_gap_batch<A>(a, b - a);
 }
 
 template <class A>

@@ -2,7 +2,8 @@
 // step). Each mixture component is broadcast; a component far from every
 // lane (beyond the disk kernel's window) costs only the distance test, and
 // with the disk table one beyond the table's reach from the box around the
-// batch's ego circles is skipped (it would add exactly 0).
+// batch's ego circles is skipped (it would add exactly 0). The probability
+// is evaluated from the rim offset t = (d - R) / sigma (kernels.hpp).
 #pragma once
 
 #include <cmath>
@@ -13,23 +14,29 @@
 
 namespace aimppi::kernels::detail {
 
-// Linear interpolation in the geometry's disk table (see RiskGeometry);
-// lanes beyond the table give 0.
+// Linear interpolation in the geometry's disk table at the rim offset t
+// (see RiskGeometry): lanes beyond the table give 0, lanes below it the
+// first entry. The index is split into the rim's integer index plus floor(t
+// * per_sigma), so its fraction keeps the precision of t.
 template <class A>
-inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& a) {
+inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& t) {
   using F = Floats<A>;
   using I = xsimd::batch<std::int32_t, A>;
-  const F last(static_cast<float>(g.table_size - 1));
-  const F x = a * F(g.table_inv_step);
-  const auto inside = x < last;  // false for NaN too
-  if (!xsimd::any(inside)) return xsimd::select(xsimd::isnan(a), a, F(0.0f));
-  const F xc = xsimd::select(inside, x, F(0.0f));
-  const F fl = xsimd::floor(xc);
-  const I j = xsimd::batch_cast<std::int32_t>(fl);
+  const F end(static_cast<float>(g.table_size - 1 - g.table_rim));
+  const F q = t * F(g.table_inv_step);
+  const auto inside = q < end;  // false for NaN too
+  const F outside = xsimd::select(xsimd::isnan(t), t, F(0.0f));
+  if (!xsimd::any(inside)) return outside;
+  const F qc = xsimd::select(inside, q, F(0.0f));
+  const F fl = xsimd::floor(qc);
+  const F first(-static_cast<float>(g.table_rim));  // the first entry's offset, in entries
+  const auto below = fl < first;
+  const I j = xsimd::batch_cast<std::int32_t>(xsimd::select(below, first, fl)) + I(g.table_rim);
+  const F f = xsimd::select(below, F(0.0f), qc - fl);
   const F p0 = F::gather(g.table, j);
   const F p1 = F::gather(g.table + 1, j);
-  const F p = xsimd::fma(xc - fl, p1 - p0, p0);
-  return xsimd::select(inside, p, xsimd::select(xsimd::isnan(a), a, F(0.0f)));
+  const F p = xsimd::fma(f, p1 - p0, p0);
+  return xsimd::select(inside, p, outside);
 }
 
 template <class A, class Io>
@@ -45,8 +52,8 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
     cx[e] = x + F(g.ego_offsets[e]) * c;
     cy[e] = y + F(g.ego_offsets[e]) * s;
   }
-  const F inv_sigma(1.0f / g.sigma);
-  const F b_norm((g.ego_radius + g.agent_radius) * (1.0f / g.sigma));
+  const F inv_sigma(static_cast<float>(1.0 / g.sigma));
+  const F r_pair(g.ego_radius + g.agent_radius);
   // With the table, a component whose agent circles are all beyond the
   // table's reach from the box around this batch's ego circle centres adds
   // exactly 0 (the table's tail) to every lane: it is skipped. The reach
@@ -68,8 +75,10 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
     bx1 = reduce_max<A>(xx, -INFINITY);
     by0 = reduce_min<A>(ny, INFINITY);
     by1 = reduce_max<A>(xy, -INFINITY);
-    const float reach = static_cast<float>(g.table_size - 1) / g.table_inv_step * g.sigma * 1.001f +
-                        1e-3f;  // m, between circle centres
+    const double t_end = static_cast<double>(g.table_size - 1 - g.table_rim) / g.table_inv_step;
+    const float reach =
+        static_cast<float>((g.ego_radius + g.agent_radius + t_end * g.sigma) * 1.001 +
+                           1e-3);  // m, between circle centres
     reach2 = reach * reach;
   }
   F acc(0.0f);
@@ -94,10 +103,12 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
         d2_min = xsimd::min(dx * dx + dy * dy, d2_min);
       }
     }
-    const F a_norm = xsimd::sqrt(d2_min) * inv_sigma;
-    acc = xsimd::fma(F(w[h]),
-                     g.table != nullptr ? table_batch<A>(g, a_norm) : disk_batch<A>(a_norm, b_norm),
-                     acc);
+    // The rim offset from d - R (exact in float near the rim), not a - b.
+    const F d = xsimd::sqrt(d2_min);
+    const F t = (d - r_pair) * inv_sigma;
+    acc = xsimd::fma(
+        F(w[h]), g.table != nullptr ? table_batch<A>(g, t) : disk_gap_batch<A>(d * inv_sigma, -t),
+        acc);
   }
   acc = xsimd::min(acc, F(1.0f));
   io.store(p, acc);

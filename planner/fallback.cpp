@@ -28,6 +28,7 @@ void make_fallback_plan(const VehicleParams& vehicle, const FallbackOptions& fal
   plan.fallback = true;
   plan.degraded = false;
   plan.diagnostics.intent_count = 0;
+  plan.diagnostics.overlapping_agents = 0;
   plan.diagnostics.chosen = {};
   plan.diagnostics.min_cost = plan.diagnostics.mean_cost = 0.0;
   plan.diagnostics.effective_sample_size = 0.0;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 
+#include "planner/scene_checks.hpp"
+
 namespace aimppi::detail {
 
 namespace {
@@ -16,6 +18,8 @@ constexpr int kStepsPerToken = 5;
 // Disk-probability table resolution (entries per sigma): linear
 // interpolation errs by < 3e-7 (kernels.hpp, build_disk_table).
 constexpr int kDiskTablePerSigma = 512;
+// Agents a scene may hold (buffers of the selection are sized for it).
+constexpr int kMaxSceneAgents = 4096;
 
 bool uses_clusters(Method m) {
   return m == Method::kOurs || m == Method::kUnimodal || m == Method::kPassive;
@@ -25,7 +29,7 @@ bool uses_clusters(Method m) {
 engine::Pose ego_box(const EgoState& s, double offset, const Point2& origin) {
   return {static_cast<float>(s.x + offset * std::cos(s.heading) - origin.x),
           static_cast<float>(s.y + offset * std::sin(s.heading) - origin.y),
-          static_cast<float>(s.heading)};
+          static_cast<float>(wrap_angle(s.heading))};
 }
 
 }  // namespace
@@ -53,6 +57,8 @@ struct InteractionStage::Impl {
   std::vector<int> agent_index;                    // scene agent of predictor agent a >= 1
   std::vector<std::int32_t> agent_id;              // [max_agents + 1]
   std::vector<std::pair<double, int>> candidates;  // (distance, scene index)
+  std::vector<std::int32_t> ids;                   // scratch of the unique-id check
+  int overlapping = 0;                             // agents whose box overlaps the ego's now
   std::vector<engine::Pose> trajectory;            // [11] scratch
   std::vector<std::uint8_t> trajectory_valid;      // [11]
   std::vector<int> token_scratch;
@@ -167,7 +173,8 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   const int a_cap = m.max_agents + 1;
   m.agent_index.assign(a_cap, -1);
   m.agent_id.assign(a_cap, 0);
-  m.candidates.reserve(4096);
+  m.candidates.reserve(kMaxSceneAgents);
+  m.ids.reserve(kMaxSceneAgents);
   m.trajectory.assign(kHistorySamples, {});
   m.trajectory_valid.assign(kHistorySamples, 1);
   m.token_scratch.assign(kHistoryTokens, 0);
@@ -210,14 +217,24 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   // Agents: the nominal 4.8 m x 2.0 m box of the tokens, centred.
   m.geometry.agent_radius = cover(n, arch.token_box_length, arch.token_box_width,
                                   0.5 * arch.token_box_length, m.geometry.agent_offsets);
-  m.geometry.sigma = static_cast<float>(o.risk.sigma);
+  m.geometry.sigma = o.risk.sigma;
+  // b = R / sigma in double: the disk kernel's documented domain bounds it.
+  const double r_pair = static_cast<double>(m.geometry.ego_radius + m.geometry.agent_radius);
+  const double b = r_pair / o.risk.sigma;
+  if (b > kernels::kDiskMaxB) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "risk.sigma = %g: (ego + agent circle radii) / sigma = %.4g / %g = %.4g "
+                          "exceeds the risk kernel's domain of %g; sigma must be >= %.4g m",
+                          o.risk.sigma, r_pair, o.risk.sigma, b, kernels::kDiskMaxB,
+                          r_pair / kernels::kDiskMaxB);
+  }
   if (o.risk.tabulated) {
-    const float b = (m.geometry.ego_radius + m.geometry.agent_radius) / m.geometry.sigma;
     m.disk_table.assign(kernels::disk_table_size(b, kDiskTablePerSigma), 0.0f);
     kernels::build_disk_table(b, kDiskTablePerSigma, m.disk_table.data(),
                               static_cast<int>(m.disk_table.size()));
     m.geometry.table = m.disk_table.data();
     m.geometry.table_size = static_cast<int>(m.disk_table.size());
+    m.geometry.table_rim = kernels::disk_table_rim(b, kDiskTablePerSigma);
     m.geometry.table_inv_step = static_cast<float>(kDiskTablePerSigma);
   }
   return Status::ok();
@@ -230,8 +247,22 @@ Status InteractionStage::Impl::select_agents(const Scene& scene, const Point2& o
                           static_cast<int>(scene.agents.size()),
                           static_cast<int>(candidates.capacity()));
   }
+  if (Status s = check_unique_ids(scene.agents, ids); !s) return s;
+  for (std::size_t h = 0; h < scene.ego_history.size(); ++h) {
+    if (!is_finite(scene.ego_history[h])) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "scene.ego_history[%d] is not finite or has negative speed",
+                            static_cast<int>(h));
+    }
+  }
+  overlapping = 0;
   for (std::size_t i = 0; i < scene.agents.size(); ++i) {
     const auto& a = scene.agents[i];
+    if (!std::isfinite(a.length) || !std::isfinite(a.width) || a.length <= 0.0 || a.width <= 0.0) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "scene.agents[%d] (id %d) size %g x %g m: must be finite and > 0",
+                            static_cast<int>(i), a.id, a.length, a.width);
+    }
     if (a.history.empty()) {
       return Status::format(StatusCode::kInvalidInput,
                             "scene.agents[%d] (id %d) has no history: at least the current pose "
@@ -247,6 +278,7 @@ Status InteractionStage::Impl::select_agents(const Scene& scene, const Point2& o
                               static_cast<int>(i), a.id, static_cast<int>(h));
       }
     }
+    overlapping += boxes_overlap(opt.vehicle, scene.ego, a) ? 1 : 0;
     const auto& now = a.history.back();
     const double d = std::hypot(now.x - scene.ego.x, now.y - scene.ego.y);
     if (d <= opt.prediction.agent_radius) {
@@ -308,7 +340,8 @@ Status InteractionStage::Impl::select_agents(const Scene& scene, const Point2& o
         [&](int back) {
           const AgentPose& q = h[h.size() - 1 - back];
           return engine::Pose{static_cast<float>(q.x - origin.x),
-                              static_cast<float>(q.y - origin.y), static_cast<float>(q.heading)};
+                              static_cast<float>(q.y - origin.y),
+                              static_cast<float>(wrap_angle(q.heading))};
         },
         avail, h[h.size() - avail].speed);
     agent_index[k + 1] = candidates[k].second;
@@ -326,6 +359,12 @@ Status InteractionStage::Impl::encode_map(const Scene& scene, const Point2& orig
   int count = 0;
   if (Status s = engine::segment_map(*scene.map, origin.x, origin.y, all_segments, &count); !s) {
     return s;
+  }
+  if (count == 0) {
+    return Status::format(StatusCode::kEmptyInput,
+                          "scene.map has %d lanes but no segment: every centreline has fewer "
+                          "than 2 points or no length",
+                          static_cast<int>(scene.map->lanes.size()));
   }
   // The nearest segments to the ego (middle points), within the radius.
   const float r2 = static_cast<float>(opt.prediction.map_radius * opt.prediction.map_radius);
@@ -514,7 +553,7 @@ void InteractionStage::Impl::monte_carlo(int g, int a, int k, int n, Scratch& s,
     while (b + 1 < rollouts && u0 >= acc) acc += s.mw[++b];
     const float u1 = (static_cast<float>(bits[1] >> 8) + 1.0f) * 0x1p-24f;
     const float u2 = static_cast<float>(bits[2] >> 8) * 0x1p-24f;
-    const float rad = geometry.sigma * std::sqrt(-2.0f * std::log(u1));
+    const float rad = static_cast<float>(geometry.sigma) * std::sqrt(-2.0f * std::log(u1));
     const float px = s.mx[b] + rad * std::cos(6.2831853f * u2);
     const float py = s.my[b] + rad * std::sin(6.2831853f * u2);
     for (int i = 0; i < n; ++i) {
@@ -578,6 +617,7 @@ void InteractionStage::risk(int unit, const SampleView& v, float* risk_cost) {
 void InteractionStage::diagnose(const float* px, const float* py, const float* ph,
                                 const float* weights, int samples, Diagnostics& d) {
   Impl& m = *impl_;
+  d.overlapping_agents = m.overlapping;
   d.clusters = m.active;
   std::fill(d.cluster_sizes.begin(), d.cluster_sizes.end(), 0);
   if (uses_clusters(m.method)) {

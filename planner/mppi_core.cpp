@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "aimppi/dynamics.hpp"
+#include "planner/scene_checks.hpp"
 
 namespace aimppi::detail {
 
@@ -66,6 +67,8 @@ Status MppiCore::prepare(const Scene& scene) {
                           scene.route.target_speed);
   }
   ego_ = scene.ego;
+  // Wrapped in double: a float cast of a large angle would lose its turn.
+  ego_.heading = wrap_angle(ego_.heading);
   // The path must cover the farthest the ego can travel within the horizon.
   const double horizon = steps_ * opt_.mppi.dt;
   const double vmax = opt_.vehicle.max_speed;

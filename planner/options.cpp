@@ -146,6 +146,12 @@ Status PlannerOptions::validate() const {
                           static_cast<int>(method));
   }
   if (!(s = prediction.validate())) return s;
+  if (prediction.clusters > mppi.samples) {
+    // Was clamped silently: say so instead (each cluster needs a sample).
+    return Status::format(StatusCode::kInvalidOption,
+                          "prediction.clusters = %d: must be <= mppi.samples = %d",
+                          prediction.clusters, mppi.samples);
+  }
   if (!(s = risk.validate())) return s;
   return budget.validate();
 }

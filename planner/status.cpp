@@ -22,6 +22,8 @@ std::string_view to_string(StatusCode code) {
       return "budget_exceeded";
     case StatusCode::kInternal:
       return "internal";
+    case StatusCode::kBusy:
+      return "busy";
   }
   return "unknown";
 }

@@ -99,7 +99,7 @@ enum class Precision : std::uint8_t {
 
 struct PredictionOptions {
   std::string model_path;      // safetensors file of the predictor (needed unless kTrackingOnly)
-  int clusters = 8;            // C, k-means clusters of the samples, 1..64
+  int clusters = 8;            // C, k-means clusters of the samples, 1..64, <= mppi.samples
   int rollouts = 16;           // B, predictor rollouts per cluster, 1..256
   int max_agents = 8;          // nearest agents predicted (besides the ego), 1..64
   double agent_radius = 60.0;  // m, agents farther from the ego are ignored, (0, 500]
@@ -120,7 +120,13 @@ enum class RiskEstimator : std::uint8_t {
 // Collision risk and its cost (paper eqs. 11-13). Both vehicles are unions of
 // `circles` circles along their length covering the box.
 struct RiskOptions {
-  double sigma = 0.6;      // m, std of every mixture component, (0.01, 20]
+  // m, std of every mixture component, in [0.01, 20] and at least R / 200,
+  // R = ego + agent circle radius (the risk kernel's domain R / sigma <= 200,
+  // checked at setup: with the default 3 circles and the shipped model's
+  // 4.8 m x 2.0 m agent box, R = 2.56 m, so sigma >= 0.0128 m). Over that
+  // domain the collision probability of a pair disk is within 1e-6 of the
+  // exact value (kernels/kernels.hpp, RiskGeometry).
+  double sigma = 0.6;
   double w_soft = 100.0;   // cost per unit of joint collision probability per step, >= 0
   double w_hard = 1000.0;  // cost per step whose probability exceeds `threshold`, >= 0
   double threshold = 0.1;  // delta of the hard penalty, (0, 1)

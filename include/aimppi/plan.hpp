@@ -59,6 +59,11 @@ struct Diagnostics {
   // Samples per predicted group (sized prediction.clusters; entries past
   // `clusters` are 0; the single-group baselines put every sample in group 0).
   std::vector<int> cluster_sizes;
+  // Agents of the scene whose box overlaps the ego's at the measured state:
+  // a contact now, which no plan can undo (its collision probability is 1).
+  // The plan is still optimised (status ok); callers should treat > 0 as an
+  // emergency. Interaction-aware methods only (tracking ignores agents).
+  int overlapping_agents = 0;
   int intent_count = 0;
   std::vector<AgentIntent> intents;  // per predicted agent, nearest first
   // Joint collision probability of the plan's trajectory at steps 1..T
@@ -73,10 +78,15 @@ struct Diagnostics {
 struct Plan {
   // ok, or what went wrong: then either fallback = true (a safe braking
   // plan) or, for budget_exceeded, degraded = true (optimised with fewer
-  // clusters than configured).
+  // clusters than configured) and/or over_budget = true (the cycle ran past
+  // its budget).
   Status status;
   bool fallback = false;
   bool degraded = false;
+  // The cycle's total time (diagnostics.times.total_ms) exceeded
+  // budget.cycle_ms. The plan is still the optimised one; when nothing else
+  // went wrong the status is budget_exceeded naming the time.
+  bool over_budget = false;
   std::vector<Control> controls;     // T controls, controls[0] is to be applied now
   std::vector<EgoState> trajectory;  // T + 1 states, trajectory[0] = measured state
   Diagnostics diagnostics;

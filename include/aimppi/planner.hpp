@@ -10,8 +10,16 @@
 // Results are deterministic: the same options, the same sequence of scenes
 // and the same seed give bit-identical plans whatever the thread count.
 //
-// Thread-safety: one Planner must not be used from two threads at once;
-// distinct Planners are independent.
+// Thread-safety: a Planner belongs to one thread at a time; distinct
+// Planners are independent. A call to plan() or reset() that overlaps
+// another one on the same planner (from another thread) does not wait and
+// does not touch the planner: plan() returns a braking fallback from the
+// scene's ego state with status busy (fallback = true; that plan lives in
+// the calling thread's storage), reset() returns busy. The guard costs one
+// atomic exchange per call. It catches overlapping calls only: a plan
+// returned to one thread is overwritten by the next call from any thread,
+// so hand a planner between threads with your own synchronisation.
+// setup_status(), options() and kernel_isa() may be called from any thread.
 #pragma once
 
 #include <memory>
@@ -39,7 +47,8 @@ class Planner {
   const Plan& plan(const Scene& scene);
 
   // Forgets the warm start (the next cycle starts from zero controls).
-  void reset();
+  // Busy (nothing done) while another thread runs plan() or reset().
+  Status reset();
 
   // Name of the SIMD instruction set the kernels dispatched to, e.g. "avx512bw".
   const char* kernel_isa() const;

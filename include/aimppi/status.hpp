@@ -25,6 +25,7 @@ enum class StatusCode {
   kIoError,         // a file could not be read or written
   kBudgetExceeded,  // the cycle exceeded its time budget and degraded
   kInternal,        // a bug: please report it
+  kBusy,            // the object is in use by another thread (Planner::plan, reset)
 };
 
 // Name of a code, e.g. "invalid_option".

@@ -68,11 +68,12 @@ struct EgoPoses {
 
 // g with the disk table of its own b at `per_sigma` entries per sigma.
 RiskGeometry with_table(RiskGeometry g, int per_sigma, std::vector<float>* table) {
-  const float b = (g.ego_radius + g.agent_radius) / g.sigma;
+  const double b = static_cast<double>(g.ego_radius + g.agent_radius) / g.sigma;
   table->assign(disk_table_size(b, per_sigma), 0.0f);
   build_disk_table(b, per_sigma, table->data(), static_cast<int>(table->size()));
   g.table = table->data();
   g.table_size = static_cast<int>(table->size());
+  g.table_rim = disk_table_rim(b, per_sigma);
   g.table_inv_step = static_cast<float>(per_sigma);
   return g;
 }
@@ -105,20 +106,23 @@ TEST(Risk, VariantsMatchScalar) {
 // the exact reference at and between its nodes, and every variant's risk
 // with the table against the exact scalar risk on random scenes.
 TEST(Risk, TableMatchesTheExactIntegral) {
-  for (float b : {0.5f, 2.0f, 4.2f, 9.0f}) {
+  for (float b : {0.5f, 2.0f, 4.2f, 9.0f, 60.0f}) {
     RiskGeometry unit;  // sigma 1, radii summing to b
-    unit.sigma = 1.0f;
+    unit.sigma = 1.0;
     unit.ego_radius = unit.agent_radius = 0.5f * b;
     std::vector<float> table;
     const RiskGeometry g = with_table(unit, 512, &table);
     double worst = 0.0;
     for (int i = 0; i <= 200000; ++i) {
-      const double a = (b + 8.0) * i / 200000.0;
-      worst = std::max(worst, std::fabs(detail::disk_table_lookup(g, a) -
-                                        detail::disk_probability_reference(a, b)));
+      // a from 0 (t = -b) to 8 sigma beyond the rim; the table is read at
+      // the float t the kernels form.
+      const float t = static_cast<float>(-b + (b + 8.0) * i / 200000.0);
+      const double a = static_cast<double>(b) + t;
+      worst = std::max(worst, std::fabs(detail::disk_table_lookup(g, t) -
+                                        detail::disk_probability_gap(a, -static_cast<double>(t))));
     }
     EXPECT_LT(worst, 3e-7) << "b = " << b;
-    EXPECT_EQ(detail::disk_table_lookup(g, b + 7.0), 0.0);
+    EXPECT_EQ(detail::disk_table_lookup(g, 7.0f), 0.0);
     EXPECT_TRUE(std::isnan(detail::disk_table_lookup(g, NAN)));
   }
 }
@@ -203,7 +207,7 @@ TEST(Risk, OneCircleEachIsTheDiskProbability) {
   g.ego_circles = g.agent_circles = 1;
   g.ego_radius = 1.0f;
   g.agent_radius = 0.5f;
-  g.sigma = 0.8f;
+  g.sigma = 0.8;
   for (const KernelTable* k : usable_kernels()) {
     for (float d : {0.0f, 0.7f, 1.5f, 2.5f, 4.0f, 9.0f}) {
       const float ex = 0.0f, ey = 0.0f, ec = 1.0f, es = 0.0f;

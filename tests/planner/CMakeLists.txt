@@ -8,3 +8,7 @@ target_compile_definitions(test_planner_allocations PRIVATE AIMPPI_SOURCE_DIR="$
 aimppi_test(test_planner_interaction SOURCES test_interaction.cpp LIBS aimppi_graph)
 target_compile_definitions(test_planner_interaction PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 aimppi_test(test_planner_clustering SOURCES test_clustering.cpp LIBS aimppi_planner)
+aimppi_test(test_planner_bad_inputs SOURCES test_bad_inputs.cpp LIBS aimppi_graph)
+target_compile_definitions(test_planner_bad_inputs PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aimppi_test(test_planner_threads SOURCES test_threads.cpp LIBS aimppi_graph)
+target_compile_definitions(test_planner_threads PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -128,6 +128,14 @@ TEST(Interaction, MissingOrBrokenModelIsAModelError) {
             std::string::npos);
 }
 
+TEST(Interaction, NoBudgetNoOverrunFlag) {
+  Planner planner(options(Method::kOurs, 1));
+  testing::Road road;
+  const Plan& p = planner.plan(road.scene);
+  EXPECT_TRUE(p.status.is_ok());
+  EXPECT_FALSE(p.over_budget);
+}
+
 TEST(Interaction, TinyBudgetDegradesToOneCluster) {
   PlannerOptions o = options(Method::kOurs, 1);
   o.budget.cycle_ms = 0.001;
@@ -135,9 +143,13 @@ TEST(Interaction, TinyBudgetDegradesToOneCluster) {
   testing::Road road;
   const Plan& first = planner.plan(road.scene);  // no cost estimate yet: all clusters
   EXPECT_FALSE(first.degraded);
+  // Every cycle past the budget is flagged, degraded or not.
+  EXPECT_TRUE(first.over_budget);
+  EXPECT_EQ(first.status.code(), StatusCode::kBudgetExceeded);
   EXPECT_EQ(first.diagnostics.clusters, 4);
   const Plan& p = planner.plan(road.scene);
   EXPECT_TRUE(p.degraded);
+  EXPECT_TRUE(p.over_budget);
   EXPECT_FALSE(p.fallback);
   EXPECT_EQ(p.status.code(), StatusCode::kBudgetExceeded);
   EXPECT_EQ(p.diagnostics.clusters, 1);

@@ -1,0 +1,114 @@
+// One planner called from several threads at once (issue 15: it crashed in
+// the risk stage or returned an internal error). Overlapping calls must get
+// a busy braking fallback and leave the planner intact. Under the tsan
+// preset this also checks that the guard itself is race-free: a thread reads
+// only the plans it owns (busy plans live in the calling thread).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aimppi/aimppi.hpp"
+#include "planner/road_scene.hpp"
+
+namespace aimppi {
+namespace {
+
+PlannerOptions options(Method method) {
+  PlannerOptions o;
+  o.method = method;
+  o.prediction.model_path = testing::kModel;
+  o.mppi.samples = 256;
+  o.prediction.clusters = 4;
+  o.prediction.rollouts = 8;
+  o.execution.threads = 2;
+  o.execution.chunk_samples = 64;
+  return o;
+}
+
+struct Counts {
+  std::atomic<int> cycles{0}, busy{0}, bad_busy{0}, resets_busy{0};
+};
+
+// Each thread calls plan() until it has seen `want` busy answers (or a cap
+// of calls): busy plans are checked in the thread that owns them; the
+// planner's own plan is never read while other threads may write it.
+void hammer(Planner& planner, const Scene& scene, const Plan* own, Counts& c, bool resets) {
+  constexpr int kWant = 3, kMaxCalls = 400;
+  int busy = 0;
+  for (int call = 0; call < kMaxCalls && busy < kWant; ++call) {
+    if (resets && call % 4 == 3) {
+      if (planner.reset().code() == StatusCode::kBusy) ++c.resets_busy;
+      continue;
+    }
+    const Plan& p = planner.plan(scene);
+    if (&p == own) {
+      ++c.cycles;
+      continue;
+    }
+    ++busy;
+    ++c.busy;
+    const bool ok = p.status.code() == StatusCode::kBusy && p.fallback && !p.controls.empty() &&
+                    p.trajectory[0].x == scene.ego.x && p.controls[0].accel < 0.0;
+    if (!ok) ++c.bad_busy;
+  }
+}
+
+TEST(Threads, OverlappingCallsGetBusyAndThePlannerSurvives) {
+  for (Method m : {Method::kOurs, Method::kTrackingOnly}) {
+    Planner planner(options(m));
+    ASSERT_TRUE(planner.setup_status().is_ok()) << planner.setup_status().message();
+    testing::Road road;
+    const Plan* own = &planner.plan(road.scene);
+    Counts c;
+    std::vector<std::thread> pool;
+    for (int t = 0; t < 3; ++t) {
+      pool.emplace_back(hammer, std::ref(planner), std::cref(road.scene), own, std::ref(c), t == 2);
+    }
+    for (auto& th : pool) th.join();
+    EXPECT_GT(c.busy.load(), 0) << to_string(m) << ": no call overlapped another";
+    EXPECT_GT(c.cycles.load(), 0) << to_string(m);
+    EXPECT_EQ(c.bad_busy.load(), 0) << to_string(m);
+    // Alone again, the planner plans normally.
+    EXPECT_TRUE(planner.reset().is_ok());
+    for (int k = 0; k < 3; ++k) {
+      const Plan& p = planner.plan(road.scene);
+      ASSERT_TRUE(p.status.is_ok()) << to_string(m) << ": " << p.status.message();
+      EXPECT_FALSE(p.fallback);
+    }
+  }
+}
+
+// Distinct planners on distinct threads are independent: each gives the
+// plans it gives alone, bit for bit.
+TEST(Threads, DistinctPlannersOnDistinctThreadsAreIndependent) {
+  const PlannerOptions o = options(Method::kOurs);
+  std::vector<Control> alone;
+  {
+    Planner planner(o);
+    testing::Road road;
+    for (int k = 0; k < 2; ++k) alone = planner.plan(road.scene).controls;
+  }
+  std::vector<Control> got[2];
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 2; ++t) {
+    pool.emplace_back([&, t] {
+      Planner planner(o);
+      testing::Road road;
+      for (int k = 0; k < 2; ++k) got[t] = planner.plan(road.scene).controls;
+    });
+  }
+  for (auto& th : pool) th.join();
+  for (const auto& g : got) {
+    ASSERT_EQ(g.size(), alone.size());
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      EXPECT_EQ(g[i].accel, alone[i].accel);
+      EXPECT_EQ(g[i].steering_rate, alone[i].steering_rate);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace aimppi
