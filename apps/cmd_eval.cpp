@@ -21,6 +21,7 @@
 #include "aimppi/sim/metrics.hpp"
 #include "aimppi/sim/planner_controller.hpp"
 #include "commands.hpp"
+#include "eval_records.hpp"
 #include "eval_tables.hpp"
 #include "metrics_json.hpp"
 #include "planner_args.hpp"
@@ -64,7 +65,7 @@ struct Task {
 };
 
 std::string task_key(const std::string& scenario, const std::string& method, std::uint64_t seed) {
-  return scenario + "/" + method + "/" + std::to_string(seed);
+  return record_key(scenario, method, seed);
 }
 
 std::string read_text(const fs::path& p) {
@@ -192,30 +193,16 @@ int eval(const Args& args) {
     }
   }
 
-  // Resume: the folder must hold the same settings; finished runs are skipped.
+  // Resume: the folder must hold the same settings; finished runs (valid
+  // records, eval_records.cpp) are skipped, damaged ones run again.
   fs::create_directories(out);
   if (keep_logs) fs::create_directories(out / "logs");
-  const fs::path settings_file = out / "eval.json";
-  if (fs::exists(settings_file)) {
-    nlohmann::json old = nlohmann::json::parse(read_text(settings_file), nullptr, false);
-    if (old.is_discarded() || old != settings) {
-      throw UsageError{"--out " + out.string() +
-                       " holds an evaluation with other settings; choose another folder"};
-    }
-  } else {
-    std::ofstream(settings_file) << settings.dump(2) << "\n";
-  }
+  const std::string id = settings_id(settings);
   std::set<std::string> done;
-  const fs::path records_file = out / "runs.jsonl";
-  {
-    std::ifstream in(records_file);
-    std::string line;
-    while (std::getline(in, line)) {
-      const auto j = nlohmann::json::parse(line, nullptr, false);
-      if (j.is_discarded() || !j.contains("seed")) continue;  // a line cut by an interruption
-      done.insert(task_key(j["scenario"], j["method"], j["seed"].get<std::uint64_t>()));
-    }
+  for (const auto& r : resume_folder(out.string(), settings, base_seed, std::cerr)) {
+    done.insert(task_key(r["scenario"], r["method"], r["seed"].get<std::uint64_t>()));
   }
+  const fs::path records_file = out / "runs.jsonl";
   std::vector<const Task*> todo;
   for (const auto& t : tasks) {
     if (!done.count(task_key(t.scenario, t.method, t.config.seed))) todo.push_back(&t);
@@ -251,7 +238,8 @@ int eval(const Args& args) {
                             {"method", t.method},
                             {"run", t.run},
                             {"seed", t.config.seed},
-                            {"coop", t.config.agents.cooperativeness.lo}};
+                            {"coop", t.config.agents.cooperativeness.lo},
+                            {"settings_id", id}};
       PlannerOptions opt = base;
       parse_method(t.method, &opt.method);
       std::unique_ptr<sim::PlannerController> controller;
@@ -307,15 +295,8 @@ int eval(const Args& args) {
   records.close();
 
   // Tables from every record of the folder (resumed ones included).
-  std::vector<nlohmann::json> all;
-  {
-    std::ifstream in(records_file);
-    std::string line;
-    while (std::getline(in, line)) {
-      auto j = nlohmann::json::parse(line, nullptr, false);
-      if (!j.is_discarded() && j.contains("seed")) all.push_back(std::move(j));
-    }
-  }
+  const std::vector<nlohmann::json> all =
+      scan_records(read_text(records_file), id, base_seed).records;
   const nlohmann::json summary = summarize_records(all, scenarios, methods, runs);
   const std::string tables = format_tables(summary);
   std::ofstream(out / "summary.json") << summary.dump(2) << "\n";

@@ -15,3 +15,8 @@ if(TARGET aimppi_cli)
                    $<TARGET_FILE:aimppi_cli> ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(eval_smoke PROPERTIES LABELS cli TIMEOUT 1200)
 endif()
+
+# The record reader of `aimppi eval` resume, compiled from the program's source.
+aimppi_test(test_eval_records SOURCES test_eval_records.cpp ${PROJECT_SOURCE_DIR}/apps/eval_records.cpp
+  LIBS nlohmann_json::nlohmann_json)
+target_include_directories(test_eval_records PRIVATE ${PROJECT_SOURCE_DIR}/apps)

@@ -78,36 +78,56 @@ class EvalSmoke(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("0 to run", r.stderr)
         self.assertEqual(self.records(), before)
-        # A lost record is run again, and only that one.
+        # A damaged record is run again, and only that one: a mistyped
+        # number does not count as done, and every dropped line is named and
+        # moved aside (the cut line included).
+        damaged = json.loads(json.dumps(before[0]))
+        damaged["metrics"]["mean_velocity"] = str(damaged["metrics"]["mean_velocity"])
         with open(os.path.join(self.out, "runs.jsonl"), "w") as f:
+            f.write(json.dumps(damaged) + "\n")
             for rec in before[1:]:
                 f.write(json.dumps(rec) + "\n")
             f.write('{"scenario": "left-tu')  # cut by an interruption
         r = subprocess.run(eval_cmd(self.out), capture_output=True, text=True, timeout=300)
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("1 to run", r.stderr)
-        again = [x for x in self.records_tolerant()]
+        self.assertIn("line 1 dropped: metrics.mean_velocity", r.stderr)
+        self.assertIn("line %d dropped: not valid JSON" % (len(before) + 1), r.stderr)
+        with open(os.path.join(self.out, "runs.rejected.jsonl")) as f:
+            self.assertEqual(len(f.read().splitlines()), 2)
+        again = self.records()  # every line parses again
         self.assertEqual(len(again), len(before))
         lost = before[0]
         redo = [x for x in again if (x["scenario"], x["method"], x["seed"]) ==
                 (lost["scenario"], lost["method"], lost["seed"])]
         self.assertEqual(redo[0]["metrics"], lost["metrics"], "a rerun must be reproducible")
 
-    def records_tolerant(self):
-        out = []
-        with open(os.path.join(self.out, "runs.jsonl")) as f:
-            for line in f:
-                try:
-                    out.append(json.loads(line))
-                except json.JSONDecodeError:
-                    pass
-        return out
-
     def test_3_other_settings_refused(self):
         r = subprocess.run(eval_cmd(self.out, "--rollouts", "8"), capture_output=True, text=True,
                            timeout=60)
         self.assertEqual(r.returncode, 2)
         self.assertIn("other settings", r.stderr)
+
+    def test_3b_missing_settings(self):
+        # Without eval.json, records stamped with these settings resume and
+        # eval.json is written again; a record of other settings is refused.
+        settings = os.path.join(self.out, "eval.json")
+        with open(settings) as f:
+            kept = f.read()
+        os.remove(settings)
+        r = subprocess.run(eval_cmd(self.out), capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("0 to run", r.stderr)
+        with open(settings) as f:
+            self.assertEqual(json.load(f), json.loads(kept))
+        os.remove(settings)
+        r = subprocess.run(eval_cmd(self.out, "--rollouts", "8"), capture_output=True, text=True,
+                           timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("no eval.json", r.stderr)
+        self.assertFalse(os.path.exists(settings))
+        with open(settings, "w") as f:
+            f.write(kept)
 
     def test_4_figures(self):
         figs = os.path.join(WORK, "eval_smoke_figures")
