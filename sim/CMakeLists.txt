@@ -6,3 +6,5 @@ aimppi_library(aimppi_sim
           planner_controller.cpp world.cpp metrics.cpp npz.cpp episode_io.cpp datagen.cpp
   DEPENDS aimppi_graph TBB::tbb
   PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
+# The .npz reader (fuzzed by fuzz/fuzz_npz.cpp; the simulator itself only writes).
+target_sources(aimppi_sim PRIVATE npz_reader.cpp)
