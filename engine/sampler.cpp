@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/dense.hpp"
+#include "engine/happens_before.hpp"
 #include "engine/predictor.hpp"
 
 namespace aimppi::engine {
@@ -534,14 +535,21 @@ Status Sampler::run_parallel() {
   if (!m.prepared) return run_group(0);  // the same error
   // One task per group; each group's result depends on the group alone.
   std::atomic<bool> failed{false};
+  // ThreadSanitizer tokens (happens_before.hpp): the global one orders the
+  // bodies' first reads of their closure after this point.
+  const char done = 0;
+  aimppi::detail::hb_release(&aimppi::detail::g_hb_graph_start);
   tbb::parallel_for(
       tbb::blocked_range<int>(0, m.o.groups, 1),
       [&](const tbb::blocked_range<int>& r) {
+        aimppi::detail::hb_acquire(&aimppi::detail::g_hb_graph_start);
+        aimppi::detail::HbTask task(&done);
         for (int g = r.begin(); g != r.end(); ++g) {
           if (!run_group(g)) failed = true;
         }
       },
       tbb::simple_partitioner());
+  aimppi::detail::hb_acquire(&done);
   return failed ? Status(StatusCode::kInternal, "sampler: a group failed") : Status::ok();
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/happens_before.hpp"
+
 namespace aimppi::detail {
 
 namespace {
@@ -38,18 +40,43 @@ double CycleGraph::Span::ms() const {
 CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int threads)
     : core_(core), options_(options), threads_(threads), arena_(threads) {
   InteractionStage* ia = core_.interaction();
+  // Happens-before tokens, one per node (engine/happens_before.hpp): each
+  // body acquires its predecessors' tokens and releases its own.
+  const int chunks = core_.chunk_count();
+  const int groups = ia != nullptr ? ia->groups() : 0, units = ia != nullptr ? ia->units() : 0;
+  tokens_.assign(static_cast<std::size_t>(4 + chunks + groups + units), 0);
+  const char* start_token = &tokens_[0];
+  const char* encode_token = &tokens_[1];
+  const char* cluster_token = &tokens_[2];
+  const char* finish_token = &tokens_[3];
+  auto chunk_token = [this](int c) { return &tokens_[4 + c]; };
+  auto predict_token = [this, chunks](int g) { return &tokens_[4 + chunks + g]; };
+  auto risk_token = [this, chunks, groups](int u) { return &tokens_[4 + chunks + groups + u]; };
+  auto after_chunks = [this, chunks, chunk_token] {
+    for (int c = 0; c < chunks; ++c) hb_acquire(chunk_token(c));
+  };
   // The graph attaches to the arena it is constructed in.
   arena_.execute([&] {
     using tbb::flow::continue_msg;
     using tbb::flow::make_edge;
     graph_ = std::make_unique<tbb::flow::graph>();
     start_ = std::make_unique<tbb::flow::broadcast_node<continue_msg>>(*graph_);
-    finish_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) {
+    finish_ = std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+      hb_acquire(&g_hb_graph_start);
+      if (ia == nullptr) {
+        after_chunks();
+      } else {
+        for (int u = 0; u < units; ++u) hb_acquire(risk_token(u));
+      }
+      HbTask task(finish_token);
       finish_start_ = Clock::now();
       if (status_) core_.finalize(*plan_);
     });
-    for (int c = 0; c < core_.chunk_count(); ++c) {
-      chunks_.push_back(std::make_unique<Node>(*graph_, [this, c](const continue_msg&) {
+    for (int c = 0; c < chunks; ++c) {
+      chunks_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+        hb_acquire(&g_hb_graph_start);
+        hb_acquire(start_token);
+        HbTask task(chunk_token(c));
         const auto a = Clock::now();
         core_.run_chunk(c);
         chunk_span_.record(a, Clock::now());
@@ -61,17 +88,29 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       return;
     }
     // The predictor's shared pass needs no samples: it runs beside the chunks.
-    encode_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) {
+    encode_ = std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+      hb_acquire(&g_hb_graph_start);
+      hb_acquire(start_token);
+      HbTask task(encode_token);
       const auto a = Clock::now();
       (void)core_.encode();  // its status reaches the cycle through cluster()
       encode_span_.record(a, Clock::now());
     });
     make_edge(*start_, *encode_);
-    cluster_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) { on_cluster(); });
+    cluster_ = std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+      hb_acquire(&g_hb_graph_start);
+      after_chunks();
+      hb_acquire(encode_token);
+      HbTask task(cluster_token);
+      on_cluster();
+    });
     for (auto& c : chunks_) make_edge(*c, *cluster_);
     make_edge(*encode_, *cluster_);
-    for (int g = 0; g < ia->groups(); ++g) {
-      predict_.push_back(std::make_unique<Node>(*graph_, [this, g](const continue_msg&) {
+    for (int g = 0; g < groups; ++g) {
+      predict_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+        hb_acquire(&g_hb_graph_start);
+        hb_acquire(cluster_token);
+        HbTask task(predict_token(g));
         if (!status_ || g >= core_.interaction()->active_groups()) return;
         const auto a = Clock::now();
         core_.predict(g);
@@ -79,9 +118,12 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       }));
       make_edge(*cluster_, *predict_.back());
     }
-    const bool shared = ia->groups() == 1;
-    for (int u = 0; u < ia->units(); ++u) {
-      risk_.push_back(std::make_unique<Node>(*graph_, [this, u](const continue_msg&) {
+    const bool shared = groups == 1;
+    for (int u = 0; u < units; ++u) {
+      risk_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+        hb_acquire(&g_hb_graph_start);
+        hb_acquire(predict_token(shared ? 0 : u));
+        HbTask task(risk_token(u));
         if (!status_ || core_.interaction()->unit_group(u) < 0) return;
         const auto a = Clock::now();
         core_.risk(u);
@@ -96,6 +138,7 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
 CycleGraph::~CycleGraph() {
   arena_.execute([&] {
     graph_->wait_for_all();
+    for (const char& t : tokens_) hb_acquire(&t);
     finish_.reset();
     cluster_.reset();
     encode_.reset();
@@ -142,8 +185,11 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
   const auto t0 = Clock::now();
   chunks_done_ = cluster_done_ = t0;
   arena_.execute([&] {
+    hb_release(&g_hb_graph_start);
+    hb_release(&tokens_[0]);
     start_->try_put(tbb::flow::continue_msg());
     graph_->wait_for_all();
+    for (const char& t : tokens_) hb_acquire(&t);  // every body has ended
   });
   const auto done = Clock::now();
   auto& t = plan.diagnostics.times;

@@ -71,6 +71,7 @@ class CycleGraph {
   std::vector<std::unique_ptr<Node>> chunks_, predict_, risk_;
   std::unique_ptr<Node> encode_, cluster_, finish_;
 
+  std::vector<char> tokens_;  // ThreadSanitizer happens-before tokens, one per node
   Plan* plan_ = nullptr;
   Clock::time_point started_, chunks_done_, cluster_done_, finish_start_;
   Status status_;

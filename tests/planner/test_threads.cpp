@@ -16,15 +16,19 @@
 namespace aimppi {
 namespace {
 
+// Small, so that the test stays short under ThreadSanitizer (every stage
+// still runs: two clusters, two chunks per cluster's samples).
 PlannerOptions options(Method method) {
   PlannerOptions o;
   o.method = method;
   o.prediction.model_path = testing::kModel;
-  o.mppi.samples = 256;
-  o.prediction.clusters = 4;
-  o.prediction.rollouts = 8;
+  o.mppi.samples = 128;
+  o.mppi.steps = 20;
+  o.prediction.clusters = 2;
+  o.prediction.rollouts = 4;
+  o.prediction.max_agents = 2;
   o.execution.threads = 2;
-  o.execution.chunk_samples = 64;
+  o.execution.chunk_samples = 32;
   return o;
 }
 
@@ -32,13 +36,16 @@ struct Counts {
   std::atomic<int> cycles{0}, busy{0}, bad_busy{0}, resets_busy{0};
 };
 
-// Each thread calls plan() until it has seen `want` busy answers (or a cap
-// of calls): busy plans are checked in the thread that owns them; the
-// planner's own plan is never read while other threads may write it.
-void hammer(Planner& planner, const Scene& scene, const Plan* own, Counts& c, bool resets) {
-  constexpr int kWant = 3, kMaxCalls = 400;
-  int busy = 0;
-  for (int call = 0; call < kMaxCalls && busy < kWant; ++call) {
+// Each thread makes a fixed number of calls, starting together: busy plans
+// are checked in the thread that owns them; the planner's own plan is never
+// read while other threads may write it.
+void hammer(Planner& planner, const Scene& scene, const Plan* own, Counts& c, bool resets,
+            std::atomic<int>& ready) {
+  constexpr int kCalls = 12;
+  ++ready;
+  while (ready.load() < 3) {
+  }
+  for (int call = 0; call < kCalls; ++call) {
     if (resets && call % 4 == 3) {
       if (planner.reset().code() == StatusCode::kBusy) ++c.resets_busy;
       continue;
@@ -48,7 +55,6 @@ void hammer(Planner& planner, const Scene& scene, const Plan* own, Counts& c, bo
       ++c.cycles;
       continue;
     }
-    ++busy;
     ++c.busy;
     const bool ok = p.status.code() == StatusCode::kBusy && p.fallback && !p.controls.empty() &&
                     p.trajectory[0].x == scene.ego.x && p.controls[0].accel < 0.0;
@@ -63,9 +69,11 @@ TEST(Threads, OverlappingCallsGetBusyAndThePlannerSurvives) {
     testing::Road road;
     const Plan* own = &planner.plan(road.scene);
     Counts c;
+    std::atomic<int> ready{0};
     std::vector<std::thread> pool;
     for (int t = 0; t < 3; ++t) {
-      pool.emplace_back(hammer, std::ref(planner), std::cref(road.scene), own, std::ref(c), t == 2);
+      pool.emplace_back(hammer, std::ref(planner), std::cref(road.scene), own, std::ref(c), t == 2,
+                        std::ref(ready));
     }
     for (auto& th : pool) th.join();
     EXPECT_GT(c.busy.load(), 0) << to_string(m) << ": no call overlapped another";
