@@ -29,16 +29,14 @@ struct Bytes {
   }
 };
 
+// Item size of a descr of the form <f8, |u1, =i4 ("" or an unknown kind: 0).
 std::size_t item_size(std::string_view descr) {
-  if (descr.size() < 3 || (descr[0] != '<' && descr[0] != '|' && descr[0] != '=')) return 0;
-  const char kind = descr[1];
+  if (descr.size() != 3 || (descr[0] != '<' && descr[0] != '|' && descr[0] != '=')) return 0;
+  const char kind = descr[1], bytes = descr[2];
   if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b') return 0;
-  std::size_t v = 0;
-  for (std::size_t i = 2; i < descr.size(); ++i) {
-    if (descr[i] < '0' || descr[i] > '9' || v > 16) return 0;
-    v = v * 10 + static_cast<std::size_t>(descr[i] - '0');
-  }
-  return (v == 1 || v == 2 || v == 4 || v == 8) ? v : 0;
+  return (bytes == '1' || bytes == '2' || bytes == '4' || bytes == '8')
+             ? static_cast<std::size_t>(bytes - '0')
+             : 0;
 }
 
 // The .npy header dictionary: {'descr': '<f8', 'fortran_order': False,
