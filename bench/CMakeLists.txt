@@ -18,3 +18,16 @@ if(TARGET aimppi_engine)
   target_compile_definitions(bench_engine PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   aimppi_warnings(bench_engine)
 endif()
+
+# The soak (docs/reliability.md): W-ref over a moving scene for memory,
+# allocations and latency drift; interposes the allocation functions to count.
+add_executable(aimppi_soak soak.cpp)
+target_link_libraries(aimppi_soak PRIVATE aimppi_graph)
+target_include_directories(aimppi_soak PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(aimppi_soak PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aimppi_warnings(aimppi_soak)
+if(AIMPPI_BUILD_TESTS)
+  # A short soak in the test suite: its invariants, never its timings.
+  add_test(NAME soak_short COMMAND aimppi_soak --cycles 250 --warmup 100 --block 50 --check)
+  set_tests_properties(soak_short PROPERTIES LABELS "soak" TIMEOUT 600)
+endif()
