@@ -36,16 +36,18 @@ struct Counts {
   std::atomic<int> cycles{0}, busy{0}, bad_busy{0}, resets_busy{0};
 };
 
-// Each thread makes a fixed number of calls, starting together: busy plans
-// are checked in the thread that owns them; the planner's own plan is never
-// read while other threads may write it.
+// Each thread makes at least kCalls calls, starting together, and goes on
+// (up to kMaxCalls) until some call overlapped another: a fast cycle on a
+// loaded machine may otherwise never overlap. Busy plans are checked in the
+// thread that owns them; the planner's own plan is never read while other
+// threads may write it.
 void hammer(Planner& planner, const Scene& scene, const Plan* own, Counts& c, bool resets,
             std::atomic<int>& ready) {
-  constexpr int kCalls = 12;
+  constexpr int kCalls = 12, kMaxCalls = 20000;
   ++ready;
   while (ready.load() < 3) {
   }
-  for (int call = 0; call < kCalls; ++call) {
+  for (int call = 0; call < kMaxCalls && (call < kCalls || c.busy.load() == 0); ++call) {
     if (resets && call % 4 == 3) {
       if (planner.reset().code() == StatusCode::kBusy) ++c.resets_busy;
       continue;
