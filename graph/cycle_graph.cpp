@@ -150,8 +150,12 @@ CycleGraph::~CycleGraph() {
   });
 }
 
-// How many clusters fit the remaining budget, from the per-cluster costs of
-// the previous cycles (all of them on the first cycle).
+// How many clusters fit the remaining budget, from the costs of the
+// previous cycles (all of them on the first cycle): each cluster costs one
+// group's prediction, while the risk stage scores every sample against its
+// own cluster's rollouts whatever the cluster count, so its whole cost is
+// taken off the budget first (when even one cluster does not fit, one is
+// predicted and the cycle ends flagged over budget).
 int CycleGraph::affordable_clusters() const {
   const int configured = core_.interaction()->groups();
   if (options_.budget.cycle_ms <= 0.0 || configured <= 1 || predict_per_group_ms_ <= 0.0) {
@@ -159,9 +163,8 @@ int CycleGraph::affordable_clusters() const {
   }
   const double remaining =
       options_.budget.cycle_ms - ms_between(started_, Clock::now()) - update_ms_;
-  const double per_cluster = predict_per_group_ms_ + risk_per_unit_ms_;
-  const int fit = static_cast<int>(std::floor(remaining * threads_ / per_cluster));
-  return std::clamp(fit, 1, configured);
+  const double fit = std::floor((remaining * threads_ - risk_thread_ms_) / predict_per_group_ms_);
+  return static_cast<int>(std::clamp(fit, 1.0, static_cast<double>(configured)));
 }
 
 void CycleGraph::on_cluster() {
@@ -202,13 +205,15 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
     t.cluster_ms = ms_between(chunks_done_, cluster_done_);
     t.predict_ms = predict_span_.ms();
     t.risk_ms = risk_span_.ms();
-    // Costs per cluster and thread, smoothed, for the next cycle's budget.
+    // Thread-ms per predicted cluster and of the whole risk stage (spans
+    // times the threads they could use: a core taken by another process
+    // shows as a longer span), smoothed, for the next cycle's budget.
     const int active = std::max(1, ia->active_groups());
     const double par = std::min(threads_, active);
     const double g_ms = t.predict_ms * par / active;
-    const double u_ms = t.risk_ms * par / std::max(1, ia->units());
+    const double r_ms = t.risk_ms * par;
     predict_per_group_ms_ = predict_per_group_ms_ > 0 ? 0.5 * (predict_per_group_ms_ + g_ms) : g_ms;
-    risk_per_unit_ms_ = risk_per_unit_ms_ > 0 ? 0.5 * (risk_per_unit_ms_ + u_ms) : u_ms;
+    risk_thread_ms_ = risk_thread_ms_ > 0 ? 0.5 * (risk_thread_ms_ + r_ms) : r_ms;
   }
   t.update_ms = ms_between(finish_start_, done);
   update_ms_ = t.update_ms;

@@ -78,7 +78,7 @@ class CycleGraph {
   bool degraded_ = false;
   Span chunk_span_, encode_span_, predict_span_, risk_span_;
   // Per-cluster costs of the previous cycles (ms of one thread), for the budget.
-  double predict_per_group_ms_ = 0.0, risk_per_unit_ms_ = 0.0, update_ms_ = 0.0;
+  double predict_per_group_ms_ = 0.0, risk_thread_ms_ = 0.0, update_ms_ = 0.0;
 };
 
 }  // namespace aimppi::detail
