@@ -35,8 +35,6 @@ struct Planner::Impl {
 
 namespace {
 
-// Takes the planner's guard for one call; taken() is false when another
-// thread holds it.
 // Every cycle that ends past its budget says so, degraded or not (the
 // budget only lowers the clusters; the fixed stages can still overrun it).
 void flag_overrun(const BudgetOptions& budget, Plan& plan) {
@@ -50,6 +48,8 @@ void flag_overrun(const BudgetOptions& budget, Plan& plan) {
   }
 }
 
+// Takes the planner's guard for one call; taken() is false when another
+// thread holds it.
 class Guard {
  public:
   explicit Guard(std::atomic<bool>& flag)
