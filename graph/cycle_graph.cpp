@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/happens_before.hpp"
+
 namespace aimppi::detail {
 
 namespace {
@@ -38,18 +40,43 @@ double CycleGraph::Span::ms() const {
 CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int threads)
     : core_(core), options_(options), threads_(threads), arena_(threads) {
   InteractionStage* ia = core_.interaction();
+  // Happens-before tokens, one per node (engine/happens_before.hpp): each
+  // body acquires its predecessors' tokens and releases its own.
+  const int chunks = core_.chunk_count();
+  const int groups = ia != nullptr ? ia->groups() : 0, units = ia != nullptr ? ia->units() : 0;
+  tokens_.assign(static_cast<std::size_t>(4 + chunks + groups + units), 0);
+  const char* start_token = &tokens_[0];
+  const char* encode_token = &tokens_[1];
+  const char* cluster_token = &tokens_[2];
+  const char* finish_token = &tokens_[3];
+  auto chunk_token = [this](int c) { return &tokens_[4 + c]; };
+  auto predict_token = [this, chunks](int g) { return &tokens_[4 + chunks + g]; };
+  auto risk_token = [this, chunks, groups](int u) { return &tokens_[4 + chunks + groups + u]; };
+  auto after_chunks = [this, chunks, chunk_token] {
+    for (int c = 0; c < chunks; ++c) hb_acquire(chunk_token(c));
+  };
   // The graph attaches to the arena it is constructed in.
   arena_.execute([&] {
     using tbb::flow::continue_msg;
     using tbb::flow::make_edge;
     graph_ = std::make_unique<tbb::flow::graph>();
     start_ = std::make_unique<tbb::flow::broadcast_node<continue_msg>>(*graph_);
-    finish_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) {
+    finish_ = std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+      hb_acquire(&g_hb_graph_start);
+      if (ia == nullptr) {
+        after_chunks();
+      } else {
+        for (int u = 0; u < units; ++u) hb_acquire(risk_token(u));
+      }
+      HbTask task(finish_token);
       finish_start_ = Clock::now();
       if (status_) core_.finalize(*plan_);
     });
-    for (int c = 0; c < core_.chunk_count(); ++c) {
-      chunks_.push_back(std::make_unique<Node>(*graph_, [this, c](const continue_msg&) {
+    for (int c = 0; c < chunks; ++c) {
+      chunks_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+        hb_acquire(&g_hb_graph_start);
+        hb_acquire(start_token);
+        HbTask task(chunk_token(c));
         const auto a = Clock::now();
         core_.run_chunk(c);
         chunk_span_.record(a, Clock::now());
@@ -61,17 +88,29 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       return;
     }
     // The predictor's shared pass needs no samples: it runs beside the chunks.
-    encode_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) {
+    encode_ = std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+      hb_acquire(&g_hb_graph_start);
+      hb_acquire(start_token);
+      HbTask task(encode_token);
       const auto a = Clock::now();
       (void)core_.encode();  // its status reaches the cycle through cluster()
       encode_span_.record(a, Clock::now());
     });
     make_edge(*start_, *encode_);
-    cluster_ = std::make_unique<Node>(*graph_, [this](const continue_msg&) { on_cluster(); });
+    cluster_ = std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+      hb_acquire(&g_hb_graph_start);
+      after_chunks();
+      hb_acquire(encode_token);
+      HbTask task(cluster_token);
+      on_cluster();
+    });
     for (auto& c : chunks_) make_edge(*c, *cluster_);
     make_edge(*encode_, *cluster_);
-    for (int g = 0; g < ia->groups(); ++g) {
-      predict_.push_back(std::make_unique<Node>(*graph_, [this, g](const continue_msg&) {
+    for (int g = 0; g < groups; ++g) {
+      predict_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+        hb_acquire(&g_hb_graph_start);
+        hb_acquire(cluster_token);
+        HbTask task(predict_token(g));
         if (!status_ || g >= core_.interaction()->active_groups()) return;
         const auto a = Clock::now();
         core_.predict(g);
@@ -79,9 +118,12 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       }));
       make_edge(*cluster_, *predict_.back());
     }
-    const bool shared = ia->groups() == 1;
-    for (int u = 0; u < ia->units(); ++u) {
-      risk_.push_back(std::make_unique<Node>(*graph_, [this, u](const continue_msg&) {
+    const bool shared = groups == 1;
+    for (int u = 0; u < units; ++u) {
+      risk_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
+        hb_acquire(&g_hb_graph_start);
+        hb_acquire(predict_token(shared ? 0 : u));
+        HbTask task(risk_token(u));
         if (!status_ || core_.interaction()->unit_group(u) < 0) return;
         const auto a = Clock::now();
         core_.risk(u);
@@ -96,6 +138,7 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
 CycleGraph::~CycleGraph() {
   arena_.execute([&] {
     graph_->wait_for_all();
+    for (const char& t : tokens_) hb_acquire(&t);
     finish_.reset();
     cluster_.reset();
     encode_.reset();
@@ -107,8 +150,12 @@ CycleGraph::~CycleGraph() {
   });
 }
 
-// How many clusters fit the remaining budget, from the per-cluster costs of
-// the previous cycles (all of them on the first cycle).
+// How many clusters fit the remaining budget, from the costs of the
+// previous cycles (all of them on the first cycle): each cluster costs one
+// group's prediction, while the risk stage scores every sample against its
+// own cluster's rollouts whatever the cluster count, so its whole cost is
+// taken off the budget first (when even one cluster does not fit, one is
+// predicted and the cycle ends flagged over budget).
 int CycleGraph::affordable_clusters() const {
   const int configured = core_.interaction()->groups();
   if (options_.budget.cycle_ms <= 0.0 || configured <= 1 || predict_per_group_ms_ <= 0.0) {
@@ -116,9 +163,8 @@ int CycleGraph::affordable_clusters() const {
   }
   const double remaining =
       options_.budget.cycle_ms - ms_between(started_, Clock::now()) - update_ms_;
-  const double per_cluster = predict_per_group_ms_ + risk_per_unit_ms_;
-  const int fit = static_cast<int>(std::floor(remaining * threads_ / per_cluster));
-  return std::clamp(fit, 1, configured);
+  const double fit = std::floor((remaining * threads_ - risk_thread_ms_) / predict_per_group_ms_);
+  return static_cast<int>(std::clamp(fit, 1.0, static_cast<double>(configured)));
 }
 
 void CycleGraph::on_cluster() {
@@ -142,8 +188,11 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
   const auto t0 = Clock::now();
   chunks_done_ = cluster_done_ = t0;
   arena_.execute([&] {
+    hb_release(&g_hb_graph_start);
+    hb_release(&tokens_[0]);
     start_->try_put(tbb::flow::continue_msg());
     graph_->wait_for_all();
+    for (const char& t : tokens_) hb_acquire(&t);  // every body has ended
   });
   const auto done = Clock::now();
   auto& t = plan.diagnostics.times;
@@ -156,13 +205,15 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
     t.cluster_ms = ms_between(chunks_done_, cluster_done_);
     t.predict_ms = predict_span_.ms();
     t.risk_ms = risk_span_.ms();
-    // Costs per cluster and thread, smoothed, for the next cycle's budget.
+    // Thread-ms per predicted cluster and of the whole risk stage (spans
+    // times the threads they could use: a core taken by another process
+    // shows as a longer span), smoothed, for the next cycle's budget.
     const int active = std::max(1, ia->active_groups());
     const double par = std::min(threads_, active);
     const double g_ms = t.predict_ms * par / active;
-    const double u_ms = t.risk_ms * par / std::max(1, ia->units());
+    const double r_ms = t.risk_ms * par;
     predict_per_group_ms_ = predict_per_group_ms_ > 0 ? 0.5 * (predict_per_group_ms_ + g_ms) : g_ms;
-    risk_per_unit_ms_ = risk_per_unit_ms_ > 0 ? 0.5 * (risk_per_unit_ms_ + u_ms) : u_ms;
+    risk_thread_ms_ = risk_thread_ms_ > 0 ? 0.5 * (risk_thread_ms_ + r_ms) : r_ms;
   }
   t.update_ms = ms_between(finish_start_, done);
   update_ms_ = t.update_ms;

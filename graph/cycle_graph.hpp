@@ -71,13 +71,14 @@ class CycleGraph {
   std::vector<std::unique_ptr<Node>> chunks_, predict_, risk_;
   std::unique_ptr<Node> encode_, cluster_, finish_;
 
+  std::vector<char> tokens_;  // ThreadSanitizer happens-before tokens, one per node
   Plan* plan_ = nullptr;
   Clock::time_point started_, chunks_done_, cluster_done_, finish_start_;
   Status status_;
   bool degraded_ = false;
   Span chunk_span_, encode_span_, predict_span_, risk_span_;
   // Per-cluster costs of the previous cycles (ms of one thread), for the budget.
-  double predict_per_group_ms_ = 0.0, risk_per_unit_ms_ = 0.0, update_ms_ = 0.0;
+  double predict_per_group_ms_ = 0.0, risk_thread_ms_ = 0.0, update_ms_ = 0.0;
 };
 
 }  // namespace aimppi::detail
