@@ -165,23 +165,31 @@ class BuiltinPolicy final : public EgoController {
   }
 
   // The driver the ego would have to go in front of: at a crossing the first
-  // that can still stop for it; at a merge the first that would reach the
-  // merge point after the ego less merge_margin (about the agents' own
-  // merge_slack: the earlier ones pass ahead).
+  // that can still stop for it; at a merge, by the agents' own gate
+  // (docs/simulator.md, section 2), the first whose front is behind the
+  // ego's front along the lane and that would reach the merge point after the
+  // ego less merge_margin, the ego's arrival taken as the agents take it (at
+  // merge_accel from its speed, uncapped): the earlier ones pass ahead.
   const Arrival* target() const {
     const bool merge = task_.task == TaskKind::kMerge;
-    const double t_merge = merge ? merge_time() : 0.0;
+    const double t_merge = merge ? merge_arrival() : 0.0;
     for (const Arrival& a : arrivals_) {
-      if (merge ? a.dist / std::max(a.v, 0.1) >= t_merge - o_.merge_margin : a.can_stop) return &a;
+      if (!merge) {
+        if (a.can_stop) return &a;
+        continue;
+      }
+      const bool behind = a.dist > ego_dist_;  // its front farther from the merge point
+      if (behind && a.dist / std::max(a.v, 0.1) >= t_merge - o_.merge_margin) return &a;
     }
     return nullptr;
   }
 
-  // Time for the ego to reach the merge point (on-ramp) at its speed and
-  // acceleration.
-  double merge_time() const {
-    return time_to_cover(task_.conflict_s - s_c_, v_, o_.accel,
-                         task_.target_speed * o_.speed_scale);
+  // Time for the ego to reach the merge point (on-ramp) at merge_accel from
+  // its speed, as the agents estimate it.
+  double merge_arrival() const {
+    const double d = std::max(task_.conflict_s - s_c_, 0.0);
+    const double a = o_.merge_accel;
+    return (std::sqrt(v_ * v_ + 2.0 * a * d) - v_) / a;
   }
 
   // Snapshots for the leader search, and the gap views of the target lane
@@ -191,6 +199,14 @@ class BuiltinPolicy final : public EgoController {
     arrivals_.clear();
     lane_ = LaneGaps{};
     const VehicleParams& vp = task_.vehicle;
+    if (conflict_lane_ != nullptr && !adjacent()) {
+      // The ego's front projected onto the conflict lane (a ramp joins at a
+      // small angle), as a distance to the conflict point.
+      const double off = vp.center_offset();
+      const Point2 c{obs.ego.x + off * std::cos(obs.ego.heading),
+                     obs.ego.y + off * std::sin(obs.ego.heading)};
+      ego_dist_ = conflict_point_s_ - (conflict_lane_->center.project(c).s + 0.5 * vp.length);
+    }
     if (obs.agents != nullptr) {
       for (const auto& t : *obs.agents) {
         if (t.history.empty()) continue;
@@ -495,6 +511,7 @@ class BuiltinPolicy final : public EgoController {
   const SimLane* target_lane_ = nullptr;
   const SimLane* conflict_lane_ = nullptr;
   double conflict_point_s_ = 0.0;
+  double ego_dist_ = 0.0;  // the ego's front to the conflict point along that lane, m
   std::vector<VehicleSnapshot> vehicles_;
   std::vector<VehicleSnapshot> own_lane_;  // vehicles_ without the target lane's
   LaneGaps lane_;

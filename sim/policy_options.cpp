@@ -66,6 +66,7 @@ Status PolicyOptions::validate() const {
            {"stop_decel", stop_decel, true},
            {"stop_reaction", stop_reaction, false},
            {"merge_margin", merge_margin, false},
+           {"merge_accel", merge_accel, true},
            {"quiet_time", quiet_time, false},
            {"commit_time", commit_time, false}};
   for (const auto& x : f) {

@@ -1,6 +1,9 @@
 # aimppi_test(<name> SOURCES ... LIBS ...): one GoogleTest executable per unit,
 # each test case registered with CTest.
 include(GoogleTest)
+# aimppi_test_programs: every unit-test and fuzz-replay program, without the
+# apps, for the sanitizer passes of .ci/run (which run only those tests).
+add_custom_target(aimppi_test_programs)
 function(aimppi_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -8,6 +11,7 @@ function(aimppi_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   aimppi_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  add_dependencies(aimppi_test_programs ${name})
 endfunction()
 
 add_subdirectory(kernels)

@@ -404,6 +404,48 @@ TEST(Physical, ACutInCloseInFrontOfANonCooperativeDriverCollides) {
   EXPECT_EQ(collisions[1], 0);
 }
 
+// On-ramp: the overconfident ego commits at its hold line as if the driver
+// it cuts in front of yields. That driver (its target at commitment) is, by
+// the agents' own gate, the first whose front is behind the ego's and that
+// reaches the merge point less than merge_margin before it; one alongside
+// counts even though it would arrive first at the ego's capped speed. When
+// the target is cooperative the cut-in is survived (seeds found on the
+// tuning set: before, the driver alongside was skipped and these collided
+// with it while the "target" behind it yielded).
+TEST(Physical, OnrampOverconfidentTargetIsTheDriverItCutsInFrontOf) {
+  int high = 0, high_collisions = 0;
+  for (std::uint64_t seed = 5000; seed < 5060; ++seed) {
+    ScenarioConfig c = default_config(ScenarioKind::kOnrampMerge);
+    c.seed = seed;
+    Scenario sc;
+    const EpisodeLog log =
+        run(c, PolicyKind::kOverconfident, default_policy_options(PolicyKind::kOverconfident), &sc);
+    const int nc = static_cast<int>(log.report_channels.size());
+    int committed = -1, target = -1;
+    for (int j = 0; j < nc; ++j) {
+      if (log.report_channels[j] == "committed") committed = j;
+      if (log.report_channels[j] == "target_id") target = j;
+    }
+    ASSERT_GE(committed, 0);
+    ASSERT_GE(target, 0);
+    for (int k = 0; k < log.num_steps; ++k) {
+      if (!(log.reports[static_cast<std::size_t>(k) * nc + committed] > 0.5)) continue;
+      const auto id =
+          static_cast<std::int32_t>(log.reports[static_cast<std::size_t>(k) * nc + target]);
+      for (int i = 0; i < log.num_agents; ++i) {
+        if (log.agent_ids[i] != id || log.agent_params[i].cooperativeness < 0.7) continue;
+        ++high;
+        high_collisions += log.collision_step >= 0;
+        EXPECT_LT(log.collision_step, 0)
+            << "seed " << seed << ": hit " << log.collision_with << ", target " << id;
+      }
+      break;
+    }
+  }
+  EXPECT_GE(high, 10);  // the set has cooperative targets to judge
+  EXPECT_EQ(high_collisions, 0);
+}
+
 // Agents never hit each other: every agent pair at every step of episodes of
 // each family, cooperativeness drawn per agent, with policies that cut in,
 // probe, wait and act at random.

@@ -27,8 +27,8 @@
 //                  (slowing to creep_speed), drives down the ramp toward the
 //                  edge of the main lane, or creeps to the edge of the
 //                  oncoming lane after a quiet approach (each a cue), watches
-//                  the target agent (the lag vehicle; the first driver to reach
-//                  the merge point after the ego less merge_margin; the first
+//                  the target agent (the lag vehicle; the first driver behind
+//                  the ego to reach the merge point after it less merge_margin; the first
 //                  that can still stop), commits when it visibly yields and the others leave
 //                  room (or an ordinary gap opens), backs off to the probing
 //                  position if a commitment's gap closes before entering.
@@ -161,12 +161,16 @@ struct PolicyOptions {
   // driver that can.
   double stop_decel = 2.0;     // m/s^2, > 0
   double stop_reaction = 0.5;  // s, >= 0
-  // On-ramp: the target is the first driver to reach the merge point less
-  // than this before the ego or after it (the ones earlier pass ahead), s, >= 0.
-  double merge_margin = 1.5;
-  double quiet_time = 3.3;  // s: left turn, the probe approaches no faster
-                            // than its distance to the conflict lane over this time (a
-                            // path that would reach the lane soon is a cue), >= 0; 0: off
+  // On-ramp: the target is the first driver behind the ego's front (along
+  // the lane) to reach the merge point less than merge_margin before the ego
+  // or after it (the ones earlier pass ahead), the ego's arrival taken at
+  // merge_accel from its speed, uncapped, as the agents' gate takes it
+  // (model.merger_accel, merge_slack).
+  double merge_margin = 1.5;  // s, >= 0
+  double merge_accel = 1.5;   // m/s^2, > 0
+  double quiet_time = 3.3;    // s: left turn, the probe approaches no faster
+                              // than its distance to the conflict lane over this time (a
+                              // path that would reach the lane soon is a cue), >= 0; 0: off
   // Randomised (random): the schedule drawn by draw_random_schedule().
   double commit_time = 5.0;  // s
   int nudges = 0;            // lateral nudges / creeps before the commit, 0..4
