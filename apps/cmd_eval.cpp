@@ -2,7 +2,8 @@
 // every method, episodes in parallel over worker threads (each episode's
 // planner on one thread), one JSON line per finished run appended to
 // OUT/runs.jsonl (so an interrupted evaluation resumes where it stopped),
-// per-scenario tables in the paper's format, mean (std), in OUT/tables.md and
+// per-scenario tables in the paper's format, mean (std), with 95 % intervals
+// and paired tests against Ours (eval_stats.hpp), in OUT/tables.md and
 // OUT/summary.json.
 #include <algorithm>
 #include <atomic>
@@ -22,6 +23,7 @@
 #include "aimppi/sim/planner_controller.hpp"
 #include "commands.hpp"
 #include "eval_records.hpp"
+#include "eval_stats.hpp"
 #include "eval_tables.hpp"
 #include "metrics_json.hpp"
 #include "planner_args.hpp"
@@ -34,17 +36,22 @@ namespace fs = std::filesystem;
 
 const char* kEvalHelp = R"(usage: aimppi eval --out DIR [options]
 
-Runs every scenario's standard run set (seeds BASE + i, every agent's
-cooperativeness c_i = 1 - i/(runs-1)) with every method, episodes in parallel,
-and writes per-scenario tables in the paper's format (docs/evaluation.md).
+Runs every scenario's run set with every method on the same seeds, episodes
+in parallel, and writes per-scenario tables in the paper's format with 95 %
+intervals (Wilson for rates, bootstrap for means) and paired tests of Ours
+against each method (McNemar, Wilcoxon, Holm; docs/evaluation.md).
   --out DIR          output folder: runs.jsonl (one record per run), eval.json
                      (the settings), tables.md, summary.json, logs/ (.npz);
                      an existing folder with the same settings is resumed
   --scenarios LIST   default adjacent-merge,onramp-merge,left-turn
   --methods LIST     default ours,b1,b2,b3,b4 (also: tracking)
-  --runs N           runs per scenario (default 20)
-  --base-seed N      first seed (default 1000: the reported sets; tuning used
-                     other seeds, see docs/evaluation.md)
+  --set NAME         sweep (default): the standard set, seeds BASE + i, every
+                     agent's cooperativeness c_i = 1 - i/(runs-1); drawn: seeds
+                     BASE + i, every agent's c drawn on its own from the
+                     config's range (default U[0, 1])
+  --runs N           runs per scenario (default 20 sweep, 100 drawn)
+  --base-seed N      first seed (default 1000 sweep, 3000 drawn: the reported
+                     sets; tuning used other seeds, see docs/evaluation.md)
   --config-dir DIR   scenario overrides: DIR/<scenario>.json when present
                      (default: scenarios/eval of the source tree)
   --jobs N           episodes at a time (default: all cores)
@@ -116,9 +123,9 @@ int eval(const Args& args) {
     std::cout << kEvalHelp;
     return 0;
   }
-  std::vector<std::string> known = {"out",       "scenarios", "methods",    "runs",
-                                    "base-seed", "jobs",      "config-dir", "no-logs",
-                                    "no-shadow", "json",      "help"};
+  std::vector<std::string> known = {"out",       "scenarios", "methods", "runs",
+                                    "base-seed", "jobs",      "set",     "config-dir",
+                                    "no-logs",   "no-shadow", "json",    "help"};
   known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
   args.reject_unknown(known);
   if (!args.has("out")) throw UsageError{"--out DIR is required"};
@@ -126,8 +133,14 @@ int eval(const Args& args) {
   const auto scenarios =
       args.get_list("scenarios", {"adjacent-merge", "onramp-merge", "left-turn"});
   const auto methods = args.get_list("methods", {"ours", "b1", "b2", "b3", "b4"});
-  const int runs = static_cast<int>(args.get_int("runs", 20, 1, 1000));
-  const auto base_seed = static_cast<std::uint64_t>(args.get_int("base-seed", 1000, 0, 1LL << 40));
+  const std::string set_name = args.get_string("set", "sweep");
+  if (set_name != "sweep" && set_name != "drawn") {
+    throw UsageError{"--set: '" + set_name + "' must be sweep or drawn"};
+  }
+  const bool drawn = set_name == "drawn";
+  const int runs = static_cast<int>(args.get_int("runs", drawn ? 100 : 20, 1, 10000));
+  const auto base_seed = static_cast<std::uint64_t>(args.get_int(
+      "base-seed", drawn ? static_cast<long long>(sim::kDrawnBaseSeed) : 1000, 0, 1LL << 40));
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int jobs = static_cast<int>(args.get_int("jobs", cores, 1, 256));
   const bool keep_logs = !args.flag("no-logs");
@@ -165,14 +178,27 @@ int eval(const Args& args) {
       {"model", fs::path(base.prediction.model_path).filename().string()},
       {"shadow", shadow},
       {"scenarios", nlohmann::json::object()}};
+  // (The sweep's settings carry no "set", so folders made before it resume.)
+  if (drawn) settings["set"] = "drawn";
   for (const auto& name : scenarios) {
     const auto kind = sim::parse_scenario_kind(name);
     if (!kind) throw UsageError{"--scenarios: '" + name + "' is not a simulator scenario"};
     auto set = sim::standard_runs(*kind, base_seed, runs);
     const fs::path override_file = config_dir / (name + ".json");
     std::string override_text;
-    if (fs::exists(override_file)) {
-      override_text = read_text(override_file);
+    if (fs::exists(override_file)) override_text = read_text(override_file);
+    if (drawn) {
+      // The scenario's settings (overrides on the family's defaults), drawn.
+      sim::ScenarioConfig base_config = sim::default_config(*kind);
+      if (!override_text.empty()) {
+        if (Status s =
+                sim::scenario_from_json(override_text, sim::default_config(*kind), &base_config);
+            !s) {
+          throw UsageError{override_file.string() + ": " + std::string(s.message())};
+        }
+      }
+      set = sim::drawn_runs(base_config, base_seed, runs);
+    } else if (!override_text.empty()) {
       for (auto& c : set) {
         const std::uint64_t seed = c.seed;
         const sim::Range coop = c.agents.cooperativeness;
@@ -253,6 +279,12 @@ int eval(const Args& args) {
       sim::Scenario scenario;
       sim::EpisodeLog log;
       Status s = sim::build_scenario(t.config, &scenario);
+      if (s && drawn && !scenario.agents.empty()) {
+        // The agents' mean c (the sweep records the run's c).
+        double c = 0.0;
+        for (const auto& a : scenario.agents) c += a.params.cooperativeness;
+        rec["coop"] = c / static_cast<double>(scenario.agents.size());
+      }
       if (s) s = sim::run_episode(scenario, *controller, sim::RunOptions(), t.config.seed, &log);
       if (s) {
         const sim::Metrics m = sim::compute_metrics(scenario, log);
@@ -297,8 +329,11 @@ int eval(const Args& args) {
   // Tables from every record of the folder (resumed ones included).
   const std::vector<nlohmann::json> all =
       scan_records(read_text(records_file), id, base_seed).records;
-  const nlohmann::json summary = summarize_records(all, scenarios, methods, runs);
-  const std::string tables = format_tables(summary);
+  nlohmann::json summary = summarize_records(all, scenarios, methods, runs);
+  summary["set"] = set_name;
+  add_intervals(all, &summary);
+  add_paired_tests(all, "ours", &summary);
+  const std::string tables = format_tables(summary) + "\n" + format_paired_tables(summary);
   std::ofstream(out / "summary.json") << summary.dump(2) << "\n";
   std::ofstream(out / "tables.md") << tables;
   if (args.flag("json")) {

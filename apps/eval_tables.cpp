@@ -20,13 +20,6 @@ nlohmann::json stat(const std::vector<double>& v) {
   return {{"mean", m.mean}, {"std", m.std}, {"count", m.count}};
 }
 
-std::string method_label(const std::string& m) {
-  if (m == "ours") return "Ours";
-  if (m.size() == 2 && m[0] == 'b') return std::string("Baseline ") + m[1];
-  if (m == "tracking") return "Tracking only";
-  return m;
-}
-
 std::string mean_std_cell(const nlohmann::json& s, int precision) {
   if (s["mean"].is_null()) return "-";
   std::ostringstream o;
@@ -44,7 +37,42 @@ std::string rate_cell(double r) {
   return o.str();
 }
 
+// "[lo, hi]" of an interval [lo, hi] (fractions in percent when `percent`).
+std::string interval_cell(const nlohmann::json& ci, bool percent, int precision) {
+  if (!ci.is_array() || ci.size() != 2) return "-";
+  const double f = percent ? 100.0 : 1.0;
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(precision);
+  o << "[" << f * ci[0].get<double>() << ", " << f * ci[1].get<double>() << "]";
+  return o.str();
+}
+
+std::string interval_columns(const nlohmann::json& s) {
+  const nlohmann::json none;
+  const auto get = [&](const char* k) -> const nlohmann::json& {
+    return s.contains(k) ? s[k] : none;
+  };
+  const auto inner = [&](const char* k) -> const nlohmann::json& {
+    return s.contains(k) && s[k].contains("ci") ? s[k]["ci"] : none;
+  };
+  std::ostringstream o;
+  o << " " << interval_cell(get("success_ci"), true, 0) << " | "
+    << interval_cell(get("collision_ci"), true, 0) << " | "
+    << interval_cell(get("deadlock_ci"), true, 0) << " | "
+    << interval_cell(inner("task_time"), false, 2) << " | "
+    << interval_cell(inner("mean_velocity"), false, 2) << " |";
+  return o.str();
+}
+
 }  // namespace
+
+std::string method_label(const std::string& m) {
+  if (m == "ours") return "Ours";
+  if (m.size() == 2 && m[0] == 'b') return std::string("Baseline ") + m[1];
+  if (m == "tracking") return "Tracking only";
+  return m;
+}
 
 nlohmann::json summarize_records(const std::vector<nlohmann::json>& records,
                                  const std::vector<std::string>& scenarios,
@@ -104,15 +132,18 @@ std::string format_tables(const nlohmann::json& summary) {
     const bool turn = sc == "left-turn";
     const bool adjacent = sc == "adjacent-merge";
     o << "### " << sc << " (" << summary["runs_per_set"].get<int>() << " runs per method)\n\n";
+    // The paper's columns, then the 95 % intervals.
+    const std::string task = turn ? "TR" : "MR";
     if (adjacent) {
-      o << "| Approach | Vel. [m/s] | Time [s] | MR [%] | Dist. [m] | CR [%] | DL [%] |\n";
+      o << "| Approach | Vel. [m/s] | Time [s] | MR [%] | Dist. [m] | CR [%] | DL [%] |";
     } else if (turn) {
       o << "| Approach | Vel. [m/s] | Trav. Dist. [m] | CR [%] | DL [%] | Turn rate [%] | Time "
-           "[s] |\n";
+           "[s] |";
     } else {
-      o << "| Approach | Vel. [m/s] | Time [s] | CR [%] | Dist. [m] | MR [%] | DL [%] |\n";
+      o << "| Approach | Vel. [m/s] | Time [s] | CR [%] | Dist. [m] | MR [%] | DL [%] |";
     }
-    o << "|---|---|---|---|---|---|---|\n";
+    o << " " << task << " 95% | CR 95% | DL 95% | Time 95% [s] | Vel. 95% [m/s] |\n";
+    o << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& me_name : summary["method_order"]) {
       const std::string me = me_name.get<std::string>();
       const auto& s = per_method[me];
@@ -123,13 +154,14 @@ std::string format_tables(const nlohmann::json& summary) {
       const std::string cr = rate_cell(s["collision_rate"].get<double>());
       const std::string dl = rate_cell(s["deadlock_rate"].get<double>());
       if (adjacent) {
-        o << time << " | " << sr << " | " << gap << " | " << cr << " | " << dl << " |\n";
+        o << time << " | " << sr << " | " << gap << " | " << cr << " | " << dl << " |";
       } else if (turn) {
         o << mean_std_cell(s["travelled_distance"], 1) << " | " << cr << " | " << dl << " | " << sr
-          << " | " << time << " |\n";
+          << " | " << time << " |";
       } else {
-        o << time << " | " << cr << " | " << gap << " | " << sr << " | " << dl << " |\n";
+        o << time << " | " << cr << " | " << gap << " | " << sr << " | " << dl << " |";
       }
+      o << interval_columns(s) << "\n";
     }
     o << "\n";
   }

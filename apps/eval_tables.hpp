@@ -18,7 +18,12 @@ nlohmann::json summarize_records(const std::vector<nlohmann::json>& records,
                                  const std::vector<std::string>& methods, int runs);
 
 // Markdown: one table per scenario, the paper's four columns first, then the
-// other rates (so nothing that happened is left out of the table).
+// other rates (so nothing that happened is left out of the table), then the
+// 95 % intervals of the rates, the task time and the velocity when the
+// summary has them (add_intervals, eval_stats.hpp).
 std::string format_tables(const nlohmann::json& summary);
+
+// "Ours", "Baseline N", "Tracking only", else the name itself.
+std::string method_label(const std::string& method);
 
 }  // namespace aimppi::cli

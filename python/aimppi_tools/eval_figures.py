@@ -12,6 +12,8 @@
 3. probing_<scenario>.png: the predictor's rollouts of the target agent under
    an assertive (probing) and a passive (non-probing) ego plan from the same
    logged state of Ours, with the predicted yield probability of each.
+4. rates.png: success (merge or turn), collision and deadlock rates per
+   scenario and method with their Wilson 95 % intervals (summary.json).
 Also writes runs.csv (one row per run) next to the figures.
 """
 
@@ -203,6 +205,41 @@ def probing_predictions(eval_dir, records, scenario, run, model_path, out, rollo
     return out
 
 
+def rates_figure(eval_dir, out):
+    """Rates with their 95 % intervals, one panel per scenario."""
+    path = os.path.join(eval_dir, "summary.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        summary = json.load(f)
+    scenarios = summary["scenario_order"]
+    methods = summary["method_order"]
+    rates = [("success", "success_rate", "success_ci"),
+             ("collision", "collision_rate", "collision_ci"),
+             ("deadlock", "deadlock_rate", "deadlock_ci")]
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.4), squeeze=False)
+    width = 0.8 / len(methods)
+    for ax, sc in zip(axes[0], scenarios):
+        for j, me in enumerate(methods):
+            s = summary["scenarios"][sc][me]
+            x = np.arange(len(rates)) + (j - 0.5 * (len(methods) - 1)) * width
+            y = np.array([100.0 * s[k] for _, k, _ in rates])
+            lo = np.array([100.0 * (s[c][0] if s.get(c) else s[k]) for _, k, c in rates])
+            hi = np.array([100.0 * (s[c][1] if s.get(c) else s[k]) for _, k, c in rates])
+            ax.bar(x, y, width, label=LABELS.get(me, me))
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt="none", ecolor="black", capsize=2, lw=0.8)
+        ax.set_xticks(np.arange(len(rates)))
+        ax.set_xticklabels([name for name, _, _ in rates])
+        ax.set_ylim(0, 105)
+        ax.set_title("%s (%d runs)" % (sc, summary["runs_per_set"]))
+        ax.set_ylabel("rate [%] (Wilson 95 %)")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("eval_dir")
@@ -228,6 +265,7 @@ def main(argv=None):
         if not args.no_model and sc != "adjacent-merge":
             written.append(probing_predictions(args.eval_dir, records, sc, runs[0], args.model,
                                                os.path.join(args.out_dir, "probing_%s.png" % sc)))
+    written.append(rates_figure(args.eval_dir, os.path.join(args.out_dir, "rates.png")))
     for w in written:
         if w:
             print(w)

@@ -28,3 +28,8 @@ endif()
 aimppi_test(test_eval_records SOURCES test_eval_records.cpp ${PROJECT_SOURCE_DIR}/apps/eval_records.cpp
   LIBS nlohmann_json::nlohmann_json)
 target_include_directories(test_eval_records PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+
+# The intervals and paired tests of `aimppi eval`, from the program's source.
+aimppi_test(test_eval_stats SOURCES test_eval_stats.cpp ${PROJECT_SOURCE_DIR}/apps/eval_stats.cpp
+  ${PROJECT_SOURCE_DIR}/apps/eval_tables.cpp LIBS aimppi_sim nlohmann_json::nlohmann_json)
+target_include_directories(test_eval_stats PRIVATE ${PROJECT_SOURCE_DIR}/apps)

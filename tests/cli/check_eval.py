@@ -62,8 +62,32 @@ class EvalSmoke(unittest.TestCase):
             for me in METHODS:
                 s = summary["scenarios"][sc][me]
                 self.assertEqual(s["runs"], RUNS)
-                for rate in ("success_rate", "collision_rate", "deadlock_rate"):
+                for rate, k, ci in (("success_rate", "success", "success_ci"),
+                                    ("collision_rate", "collisions", "collision_ci"),
+                                    ("deadlock_rate", "deadlocks", "deadlock_ci")):
                     self.assertTrue(0.0 <= s[rate] <= 1.0)
+                    self.assertAlmostEqual(s[rate], s[k] / RUNS)
+                    lo, hi = s[ci]  # Wilson 95 %: around the rate, inside [0, 1]
+                    self.assertTrue(0.0 <= lo <= s[rate] <= hi <= 1.0, (sc, me, rate, s[ci]))
+                    self.assertLess(lo, hi)
+                for mean in ("mean_velocity", "task_time"):
+                    if s[mean]["count"] > 0:
+                        lo, hi = s[mean]["ci"]
+                        self.assertTrue(lo <= s[mean]["mean"] + 1e-9 and s[mean]["mean"] <= hi + 1e-9)
+                    else:
+                        self.assertIsNone(s[mean]["ci"])
+            paired = summary["paired"][sc]
+            self.assertEqual(paired["reference"], "ours")
+            self.assertEqual(sorted(paired["methods"]), [m for m in METHODS if m != "ours"])
+            for me, t in paired["methods"].items():
+                for measure in ("success", "collision", "deadlock"):
+                    x = t[measure]
+                    self.assertLessEqual(x["ref_only"] + x["other_only"], RUNS)
+                    self.assertTrue(0.0 < x["p"] <= x["p_holm"] <= 1.0, (sc, me, measure, x))
+                for measure in ("task_time", "mean_velocity"):
+                    x = t[measure]
+                    self.assertLessEqual(x["pairs"], RUNS)
+                    self.assertTrue(0.0 < x["p"] <= x["p_holm"] <= 1.0, (sc, me, measure, x))
         tables = open(os.path.join(self.out, "tables.md")).read()
         self.assertEqual(tables, self.first.stdout)
         for sc in SCENARIOS:
@@ -71,6 +95,13 @@ class EvalSmoke(unittest.TestCase):
         self.assertEqual(tables.count("| Ours |"), len(SCENARIOS))
         self.assertEqual(tables.count("| Baseline 1 |"), len(SCENARIOS))
         self.assertIn("Trav. Dist. [m]", tables)
+        self.assertIn("| TR 95% | CR 95% | DL 95% | Time 95% [s] | Vel. 95% [m/s] |", tables)
+        self.assertIn("| MR 95% | CR 95% | DL 95% |", tables)
+        for sc in SCENARIOS:
+            self.assertIn("#### %s: ours against each method, paired on the common seeds" % sc,
+                          tables)
+        self.assertEqual(tables.count("| b1 | "), len(SCENARIOS))
+        self.assertIn("Holm", tables)
 
     def test_2_resumes(self):
         before = self.records()
@@ -129,6 +160,33 @@ class EvalSmoke(unittest.TestCase):
         with open(settings, "w") as f:
             f.write(kept)
 
+    def test_5_drawn_set(self):
+        # The drawn set: seeds 3000 + i, every agent's c on its own (the
+        # record's coop is the agents' mean, not one value of a sweep).
+        out = os.path.join(WORK, "eval_smoke_drawn")
+        shutil.rmtree(out, ignore_errors=True)
+        r = subprocess.run([EXE, "eval", "--out", out, "--set", "drawn", "--runs", "2",
+                            "--methods", ",".join(METHODS), "--scenarios", "onramp-merge",
+                            "--samples", "256", "--clusters", "2", "--rollouts", "4",
+                            "--jobs", "2", "--no-logs"],
+                           capture_output=True, text=True, timeout=600)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "runs.jsonl")) as f:
+            recs = [json.loads(line) for line in f if line.strip()]
+        self.assertEqual(len(recs), 2 * len(METHODS))
+        for rec in recs:
+            self.assertEqual(rec["seed"], 3000 + rec["run"])
+            self.assertTrue(0.0 < rec["coop"] < 1.0, rec["coop"])
+        with open(os.path.join(out, "eval.json")) as f:
+            self.assertEqual(json.load(f)["set"], "drawn")
+        summary = json.load(open(os.path.join(out, "summary.json")))
+        self.assertEqual(summary["set"], "drawn")
+        self.assertIn("b1", summary["paired"]["onramp-merge"]["methods"])
+        bad = subprocess.run([EXE, "eval", "--out", out, "--set", "uniform"], capture_output=True,
+                             text=True, timeout=60)
+        self.assertEqual(bad.returncode, 2)
+        self.assertIn("--set", bad.stderr)
+
     def test_4_figures(self):
         figs = os.path.join(WORK, "eval_smoke_figures")
         shutil.rmtree(figs, ignore_errors=True)
@@ -141,6 +199,8 @@ class EvalSmoke(unittest.TestCase):
             for kind in ("snapshots", "intent", "probing"):
                 with open(os.path.join(figs, "%s_%s.png" % (kind, sc)), "rb") as f:
                     self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        with open(os.path.join(figs, "rates.png"), "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
         rows = open(os.path.join(figs, "runs.csv")).read().splitlines()
         self.assertEqual(len(rows), 1 + len(SCENARIOS) * len(METHODS) * RUNS)
 
