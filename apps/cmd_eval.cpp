@@ -291,6 +291,7 @@ int eval(const Args& args) {
         rec["metrics"] = metrics_json(m);
         rec["fallback_steps"] = channel_stats(log, "fallback").nonzero;
         rec["degraded_steps"] = channel_stats(log, "degraded").nonzero;
+        rec["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
         const ChannelStats ms = channel_stats(log, "plan_ms");
         rec["plan_ms_mean"] = ms.mean;
         rec["plan_ms_max"] = ms.max;

@@ -15,9 +15,9 @@ PlannerController::~PlannerController() = default;
 
 std::vector<std::string> PlannerController::report_channels() const {
   std::vector<std::string> names = {
-      "fallback",     "min_cost",  "mean_cost", "effective_sample_size",
-      "cost_total",   "cost_risk", "plan_ms",   "degraded",
-      "intent_agent", "p_yield",   "p_proceed", "risk_max"};
+      "fallback",  "min_cost", "mean_cost",  "effective_sample_size", "cost_total",
+      "cost_risk", "plan_ms",  "degraded",   "intent_agent",          "p_yield",
+      "p_proceed", "risk_max", "over_budget"};
   if (has_shadow_) {
     names.emplace_back("shadow_p_yield");
     names.emplace_back("shadow_p_proceed");
@@ -110,7 +110,8 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
                     focus >= 0 ? static_cast<double>(d.intents[focus].id) : -1.0,
                     focus >= 0 ? d.intents[focus].p_yield : 0.0,
                     focus >= 0 ? d.intents[focus].p_proceed : 0.0,
-                    risk_max};
+                    risk_max,
+                    plan.over_budget ? 1.0 : 0.0};
   if (has_shadow_) {
     // The shadow plans on the same scene; only its beliefs are kept.
     const Plan& sp = shadow_->plan(scene_);

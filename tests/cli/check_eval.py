@@ -55,6 +55,7 @@ class EvalSmoke(unittest.TestCase):
             self.assertEqual(m["task_done"], m["task_time"] is not None)
             self.assertFalse(m["collision"] and m["deadlock"])
             self.assertGreater(r["plan_ms_mean"], 0.0)
+            self.assertEqual(r["over_budget_steps"], 0)  # no budget set, none over it
             self.assertTrue(os.path.exists(os.path.join(self.out, r["log"])))
         summary = json.load(open(os.path.join(self.out, "summary.json")))
         self.assertTrue(summary["complete"])

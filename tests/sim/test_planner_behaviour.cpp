@@ -152,5 +152,36 @@ TEST(PlannerBehaviour, LetsANonYieldingAgentPassAndGoesWhenItYields) {
   EXPECT_LT(yielding.metrics.task_time, yielding.car_crossing_time);
 }
 
+// The controller's over_budget channel follows the plan's flag: every cycle
+// of a tracking planner with a 1 us budget runs past it, none without one.
+TEST(PlannerControllerChannels, OverBudgetIsReportedPerStep) {
+  for (double budget : {0.0, 1e-3}) {
+    ScenarioConfig cfg = default_config(ScenarioKind::kOnrampMerge);
+    cfg.seed = 3;
+    cfg.time_limit = 1.0;
+    Scenario scenario;
+    ASSERT_TRUE(build_scenario(cfg, &scenario).is_ok());
+    PlannerOptions opt;
+    opt.method = Method::kTrackingOnly;
+    opt.budget.cycle_ms = budget;
+    PlannerController controller(opt);
+    EpisodeLog log;
+    ASSERT_TRUE(run_episode(scenario, controller, RunOptions(), cfg.seed, &log).is_ok());
+    const auto& names = log.report_channels;
+    const auto it = std::find(names.begin(), names.end(), "over_budget");
+    ASSERT_NE(it, names.end());
+    const std::size_t c = static_cast<std::size_t>(it - names.begin()), n = names.size();
+    int steps = 0, over = 0;
+    for (int k = 0; k + 1 < log.num_steps; ++k) {
+      const double v = log.reports[static_cast<std::size_t>(k) * n + c];
+      if (!std::isfinite(v)) continue;
+      ++steps;
+      over += v == 1.0;
+    }
+    EXPECT_GE(steps, 9);
+    EXPECT_EQ(over, budget > 0.0 ? steps : 0) << "budget " << budget;
+  }
+}
+
 }  // namespace
 }  // namespace aimppi::sim

@@ -7,8 +7,9 @@
 // cost_total, cost_risk, plan_ms, degraded (0/1), and for the interaction-
 // aware methods the agent whose predicted rollouts conflict most with the
 // plan (intent_agent: its id, -1 if none) with its p_yield and p_proceed, and
-// risk_max, the plan's largest per-step joint collision probability; plus the
-// planned trajectory's rear-axle positions (plan_points() = horizon + 1).
+// risk_max, the plan's largest per-step joint collision probability;
+// over_budget (0/1: the cycle ran past budget.cycle_ms); plus the planned
+// trajectory's rear-axle positions (plan_points() = horizon + 1).
 //
 // An optional *shadow* planner sees the same scenes but never drives; its
 // intent probabilities for the same agent are reported as shadow_p_yield and
