@@ -332,7 +332,6 @@ int eval(const Args& args) {
       scan_records(read_text(records_file), id, base_seed).records;
   nlohmann::json summary = summarize_records(all, scenarios, methods, runs);
   summary["set"] = set_name;
-  add_intervals(all, &summary);
   add_paired_tests(all, "ours", &summary);
   const std::string tables = format_tables(summary) + "\n" + format_paired_tables(summary);
   std::ofstream(out / "summary.json") << summary.dump(2) << "\n";

@@ -49,16 +49,6 @@ Runs collect(const std::vector<json>& records) {
   return runs;
 }
 
-json interval_json(const sim::Interval& i) {
-  if (!std::isfinite(i.lo) || !std::isfinite(i.hi)) return nullptr;
-  return json::array({i.lo, i.hi});
-}
-
-json rate_interval(int k, int n) {
-  if (n == 0) return nullptr;
-  return interval_json(sim::wilson(k, n));
-}
-
 // Reference event without the other's, and the reverse, over common seeds.
 template <class Event>
 json mcnemar(const std::map<std::uint64_t, Outcome>& ref,
@@ -97,31 +87,6 @@ json wilcoxon(const std::map<std::uint64_t, Outcome>& ref,
 const char* kMeasures[] = {"success", "collision", "deadlock", "task_time", "mean_velocity"};
 
 }  // namespace
-
-void add_intervals(const std::vector<json>& records, json* summary) {
-  const Runs runs = collect(records);
-  for (auto& [sc, per_method] : (*summary)["scenarios"].items()) {
-    for (auto& [me, s] : per_method.items()) {
-      const auto it = runs.find(key(sc, me));
-      int n = 0, ok = 0, col = 0, dl = 0;
-      std::vector<double> time, vel;
-      if (it != runs.end()) {
-        for (const auto& [seed, o] : it->second) {
-          ++n;
-          ok += o.done, col += o.collision, dl += o.deadlock;
-          if (std::isfinite(o.task_time)) time.push_back(o.task_time);
-          if (std::isfinite(o.velocity)) vel.push_back(o.velocity);
-        }
-      }
-      s["success"] = ok, s["collisions"] = col, s["deadlocks"] = dl;
-      s["success_ci"] = rate_interval(ok, n);
-      s["collision_ci"] = rate_interval(col, n);
-      s["deadlock_ci"] = rate_interval(dl, n);
-      s["task_time"]["ci"] = interval_json(sim::mean_bootstrap(time));
-      s["mean_velocity"]["ci"] = interval_json(sim::mean_bootstrap(vel));
-    }
-  }
-}
 
 void add_paired_tests(const std::vector<json>& records, const std::string& reference,
                       json* summary) {

@@ -1,9 +1,8 @@
-// Intervals and paired tests of `aimppi eval` (docs/evaluation.md): Wilson
-// 95 % intervals of the rates, percentile-bootstrap 95 % intervals of the
-// mean velocity and task time, and, against a reference method (Ours), paired
-// tests on the common seeds: exact McNemar for success, collision and
-// deadlock, Wilcoxon signed-rank for task time (seeds where both finished)
-// and mean velocity, each family (one measure in one scenario, over the
+// Paired tests of `aimppi eval` (docs/evaluation.md; the intervals are in
+// summarize_records): a reference method (Ours) against each other one on
+// the common seeds, exact McNemar for success, collision and deadlock,
+// Wilcoxon signed-rank for task time (seeds where both finished) and mean
+// velocity, each family (one measure in one scenario, over the
 // compared methods) corrected by Holm.
 // Thread-safety: pure functions.
 #pragma once
@@ -13,13 +12,6 @@
 #include <vector>
 
 namespace aimppi::cli {
-
-// Adds to every per-method entry of `summary` (from summarize_records) the
-// counts and intervals: success/collisions/deadlocks (k), success_ci,
-// collision_ci, deadlock_ci ([lo, hi], fractions), and "ci" inside
-// mean_velocity and task_time ([lo, hi], null without values). `records`
-// are the runs.jsonl records the summary was made from.
-void add_intervals(const std::vector<nlohmann::json>& records, nlohmann::json* summary);
 
 // summary["paired"][scenario] = {"reference": ref, "methods": {m: tests}}
 // for every other method m, where tests holds, per measure, McNemar

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "aimppi/sim/metrics.hpp"
+#include "aimppi/sim/stats.hpp"
 
 namespace aimppi::cli {
 
@@ -14,10 +15,24 @@ double value_or_nan(const nlohmann::json& j, const char* key) {
   return j[key].get<double>();
 }
 
-nlohmann::json stat(const std::vector<double>& v) {
+nlohmann::json interval_json(const sim::Interval& i) {
+  if (!std::isfinite(i.lo) || !std::isfinite(i.hi)) return nullptr;
+  return nlohmann::json::array({i.lo, i.hi});
+}
+
+// Mean, population std, count and the bootstrap 95 % interval of the mean.
+nlohmann::json stat(const std::vector<double>& v, bool with_ci = false) {
   const sim::MeanStd m = sim::mean_std(v);
-  if (m.count == 0) return {{"mean", nullptr}, {"std", nullptr}, {"count", 0}};
-  return {{"mean", m.mean}, {"std", m.std}, {"count", m.count}};
+  nlohmann::json j = m.count == 0
+                         ? nlohmann::json{{"mean", nullptr}, {"std", nullptr}, {"count", 0}}
+                         : nlohmann::json{{"mean", m.mean}, {"std", m.std}, {"count", m.count}};
+  if (with_ci) j["ci"] = interval_json(sim::mean_bootstrap(v));
+  return j;
+}
+
+// Wilson 95 % interval of k in n (null when n = 0).
+nlohmann::json rate_ci(int k, int n) {
+  return n == 0 ? nlohmann::json(nullptr) : interval_json(sim::wilson(k, n));
 }
 
 std::string mean_std_cell(const nlohmann::json& s, int precision) {
@@ -106,14 +121,20 @@ nlohmann::json summarize_records(const std::vector<nlohmann::json>& records,
       const double d = n > 0 ? static_cast<double>(n) : 1.0;
       per_method[me] = {{"runs", n},
                         {"failed", failed},
-                        {"mean_velocity", stat(vel)},
-                        {"task_time", stat(time)},
+                        {"mean_velocity", stat(vel, true)},
+                        {"task_time", stat(time, true)},
                         {"gap_after_merge", stat(gap)},
                         {"travelled_distance", stat(dist)},
                         {"plan_ms", stat(ms)},
                         {"success_rate", ok / d},
                         {"collision_rate", col / d},
                         {"deadlock_rate", dl / d},
+                        {"success", ok},
+                        {"collisions", col},
+                        {"deadlocks", dl},
+                        {"success_ci", rate_ci(ok, n)},
+                        {"collision_ci", rate_ci(col, n)},
+                        {"deadlock_ci", rate_ci(dl, n)},
                         {"runs_with_fallback", fallback}};
     }
     out["scenarios"][sc] = per_method;

@@ -39,15 +39,14 @@ double projected_distance(double v, double a, double t) {
   if (a < 0.0 && v < -a * t) return v * v / (-2.0 * a);
   return v * t + 0.5 * a * t * t;
 }
+}  // namespace
 
-// Time for the ego to cover `d` from speed v speeding up at `accel`.
-double time_to_cover(double d, double v, double accel, double speed_floor) {
+double merger_arrival_time(double d, double v, double accel, double speed_floor) {
   d = std::max(d, 0.0);
   v = std::max(v, 0.0);
   if (accel > 0.0) return (std::sqrt(v * v + 2.0 * accel * d) - v) / accel;
   return d / std::max(v, speed_floor);
 }
-}  // namespace
 
 const ModelField kModelFields[15] = {
     {"lateral_intrusion", &MrIdmModel::lateral_intrusion, 0.0, 1.0, false, "m"},
@@ -224,7 +223,8 @@ bool yield_gate(const SimLane& lane, const AgentParams& p, const MrIdmModel& mod
         lane.center.project({e.seen.box.x, e.seen.box.y}).s + 0.5 * e.seen.box.length;
     const double ego_rear = ego_front - e.seen.box.length;
     if (st.yielding) return ego_rear > front - 1.0 || (ego_front > front && e.seen.speed > 1.0);
-    const double t_ego = time_to_cover(dist_e, e.seen.speed, model.merger_accel, model.speed_floor);
+    const double t_ego =
+        merger_arrival_time(dist_e, e.seen.speed, model.merger_accel, model.speed_floor);
     const double t_self = (conflict.s_agent - front) / std::max(e.self_v_seen, model.speed_floor);
     return ego_front > front && t_ego < t_self + model.merge_slack;
   }
@@ -260,7 +260,8 @@ void virtual_leader(const SimLane& lane, const AgentParams& p, const AgentState&
     const double dist_e = std::max(conflict.s_route - ego.route_s, 0.0);
     *gap = lane.center.project({ego.box.x, ego.box.y}).s - 0.5 * ego.box.length - front;
     *v_virtual = ego.speed;
-    const double t_ego = time_to_cover(dist_e, ego.speed, model.merger_accel, model.speed_floor);
+    const double t_ego =
+        merger_arrival_time(dist_e, ego.speed, model.merger_accel, model.speed_floor);
     *open =
         (conflict.s_agent - front) / std::max(v, model.speed_floor) >= t_ego + model.merge_slack;
   } else {

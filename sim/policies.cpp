@@ -110,7 +110,7 @@ class BuiltinPolicy final : public EgoController {
     s_c_ = fr.s;
     v_ = e.speed;
     time_ = obs.time;
-    observe(obs);
+    observe(obs, box);
     decide(box);
 
     // Lateral reference and pure pursuit from the rear axle.
@@ -187,14 +187,12 @@ class BuiltinPolicy final : public EgoController {
   // Time for the ego to reach the merge point (on-ramp) at merge_accel from
   // its speed, as the agents estimate it.
   double merge_arrival() const {
-    const double d = std::max(task_.conflict_s - s_c_, 0.0);
-    const double a = o_.merge_accel;
-    return (std::sqrt(v_ * v_ + 2.0 * a * d) - v_) / a;
+    return merger_arrival_time(task_.conflict_s - s_c_, v_, o_.merge_accel, 0.1);
   }
 
   // Snapshots for the leader search, and the gap views of the target lane
   // (adjacent merge) or of the conflict lane (the others).
-  void observe(const Observation& obs) {
+  void observe(const Observation& obs, const Box& ego_box) {
     vehicles_.clear();
     arrivals_.clear();
     lane_ = LaneGaps{};
@@ -202,10 +200,8 @@ class BuiltinPolicy final : public EgoController {
     if (conflict_lane_ != nullptr && !adjacent()) {
       // The ego's front projected onto the conflict lane (a ramp joins at a
       // small angle), as a distance to the conflict point.
-      const double off = vp.center_offset();
-      const Point2 c{obs.ego.x + off * std::cos(obs.ego.heading),
-                     obs.ego.y + off * std::sin(obs.ego.heading)};
-      ego_dist_ = conflict_point_s_ - (conflict_lane_->center.project(c).s + 0.5 * vp.length);
+      ego_dist_ = conflict_point_s_ -
+                  (conflict_lane_->center.project({ego_box.x, ego_box.y}).s + 0.5 * vp.length);
     }
     if (obs.agents != nullptr) {
       for (const auto& t : *obs.agents) {

@@ -1,6 +1,6 @@
-// The intervals and paired tests of `aimppi eval` (apps/eval_stats.cpp) on
-// hand-made records whose counts are known: Wilson and bootstrap intervals
-// per method, McNemar on the discordant seeds, Wilcoxon on the paired times
+// The intervals (apps/eval_tables.cpp) and paired tests (apps/eval_stats.cpp)
+// of `aimppi eval` on hand-made records whose counts are known: Wilson and
+// bootstrap intervals per method, McNemar on the discordant seeds, Wilcoxon on the paired times
 // (seeds where both finished), Holm across the compared methods, pairs only
 // on common seeds and never with a failed run.
 #include <gtest/gtest.h>
@@ -61,7 +61,6 @@ std::vector<json> records() {
 
 json summary_of(const std::vector<json>& r) {
   json s = summarize_records(r, {"onramp-merge"}, {"ours", "b1", "b2"}, 12);
-  add_intervals(r, &s);
   add_paired_tests(r, "ours", &s);
   return s;
 }

@@ -220,4 +220,9 @@ std::int32_t find_leader(const SimLane& lane, double s_center, double half_lengt
 // > 0 outside (metres to the boundary), < 0 inside by that much.
 double corridor_clearance(const SimLane& lane, const Box& box);
 
+// How an agent's merge gate estimates a merger's arrival: the time to cover
+// d metres (clamped at 0) from speed v speeding up at `accel` (m/s^2,
+// uncapped), or at max(v, speed_floor) when accel <= 0. Seconds.
+double merger_arrival_time(double d, double v, double accel, double speed_floor);
+
 }  // namespace aimppi::sim
