@@ -58,7 +58,8 @@ against each method (McNemar, Wilcoxon, Holm; docs/evaluation.md).
   --no-logs          do not keep the episode logs
   --no-shadow        do not run the unconditioned (b1) shadow beside ours
   --samples M --clusters C --rollouts B --model FILE --budget-ms X --risk-exact
-  --fp32 --w-soft W --w-hard W --risk-threshold P --sigma S
+  --fp32 --w-soft W --w-hard W --risk-threshold P --sigma S --ood-sigma-scale S
+  --no-range-check --risk-mc
                      planner settings (defaults as `aimppi run`); --threads
                      sets the planner threads per episode (default 1)
   --json             print summary.json instead of the tables
@@ -180,6 +181,19 @@ int eval(const Args& args) {
       {"scenarios", nlohmann::json::object()}};
   // (The sweep's settings carry no "set", so folders made before it resume.)
   if (drawn) settings["set"] = "drawn";
+  // Likewise the training-range options, listed when they differ from the
+  // defaults (folders made before the check existed resume).
+  const PlannerOptions defaults;
+  if (base.prediction.check_ranges != defaults.prediction.check_ranges ||
+      base.risk.ood_sigma_scale != defaults.risk.ood_sigma_scale) {
+    settings["ood"] = {{"check_ranges", base.prediction.check_ranges},
+                       {"sigma_scale", base.risk.ood_sigma_scale}};
+  }
+  // And the risk estimator, listed when not the analytic default.
+  if (base.risk.estimator == RiskEstimator::kMonteCarlo) {
+    settings["risk"]["estimator"] = "monte_carlo";
+    settings["risk"]["mc_draws"] = base.risk.mc_draws;
+  }
   for (const auto& name : scenarios) {
     const auto kind = sim::parse_scenario_kind(name);
     if (!kind) throw UsageError{"--scenarios: '" + name + "' is not a simulator scenario"};
@@ -292,6 +306,7 @@ int eval(const Args& args) {
         rec["fallback_steps"] = channel_stats(log, "fallback").nonzero;
         rec["degraded_steps"] = channel_stats(log, "degraded").nonzero;
         rec["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
+        rec["ood_steps"] = channel_stats(log, "out_of_distribution").nonzero;
         const ChannelStats ms = channel_stats(log, "plan_ms");
         rec["plan_ms_mean"] = ms.mean;
         rec["plan_ms_max"] = ms.max;

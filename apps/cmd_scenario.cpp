@@ -47,11 +47,17 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
   --samples M --clusters C --rollouts B --threads T --budget-ms X
                     planner sizes (defaults 1024, 8, 16, all cores, no budget)
   --risk-exact      disk probability by quadrature per component, not the table
+  --risk-mc         collision probability by Monte Carlo draws from the
+                    mixtures (RiskEstimator::kMonteCarlo), not the exact disk
   --fp32            float32 predictor products (default: bf16 operands where
                     the CPU has AVX512_BF16)
   --w-soft W --w-hard W --risk-threshold P --sigma S
                     risk cost weights, hard-penalty threshold and mixture
                     spread (defaults 100, 1000, 0.1, 0.6 m; RiskOptions)
+  --ood-sigma-scale S
+                    mixture spread factor of the agents outside the model's
+                    training ranges (default 3; docs/planner.md)
+  --no-range-check  do not check scenes against the model's training ranges
   --json            one JSON object on standard output
 )";
 

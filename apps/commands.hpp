@@ -12,6 +12,9 @@ int run_path_tracking(const Args& args);
 int run_scenario(const Args& args);
 // `aimppi gen-data`: a training data set from the simulator.
 int gen_data(const Args& args);
+
+// `aimppi score-set`: the predictor's scoring situations with the replay's truth.
+int score_set(const Args& args);
 // `aimppi bench`: the planning-cycle benchmark.
 int bench(const Args& args);
 int eval(const Args& args);

@@ -96,6 +96,10 @@ std::string check_record(const json& r, std::uint64_t base_seed) {
   for (const char* f : {"fallback_steps", "degraded_steps"}) {
     if (auto e = need(r, "", f, is_count, "an integer >= 0"); !e.empty()) return e;
   }
+  // Optional: records made before the training-range check have none.
+  if (r.contains("ood_steps")) {
+    if (auto e = need(r, "", "ood_steps", is_count, "an integer >= 0"); !e.empty()) return e;
+  }
   return {};
 }
 

@@ -30,6 +30,8 @@ commands:
               (aimppi panel --help)
   replay    counterfactual replay of one situation: another ego plan, another
             cooperativeness of one agent, from the same state (aimppi replay --help)
+  score-set the predictor's scoring situations: probing situations replayed
+            under an assertive and a passive plan (aimppi score-set --help)
   help      this text
 
 common options:
@@ -57,9 +59,9 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    const Args args = Args::parse(
-        argc, argv, 2,
-        {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact", "bf16", "fp32"});
+    const Args args = Args::parse(argc, argv, 2,
+                                  {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact",
+                                   "bf16", "fp32", "no-range-check", "risk-mc"});
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");
       return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
     if (cmd == "eval") return eval(args);
     if (cmd == "panel") return panel(args);
     if (cmd == "replay") return replay(args);
+    if (cmd == "score-set") return score_set(args);
     std::cerr << "aimppi: unknown command '" << cmd << "' (see aimppi --help)\n";
     return 2;
   } catch (const UsageError& e) {

@@ -9,8 +9,9 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
   static const std::vector<std::string> names = {
-      "method",     "model", "samples", "clusters", "rollouts",       "threads", "budget-ms",
-      "risk-exact", "fp32",  "w-soft",  "w-hard",   "risk-threshold", "sigma"};
+      "method",    "model",           "samples",        "clusters", "rollouts", "threads",
+      "budget-ms", "risk-exact",      "fp32",           "w-soft",   "w-hard",   "risk-threshold",
+      "sigma",     "ood-sigma-scale", "no-range-check", "risk-mc"};
   return names;
 }
 
@@ -42,11 +43,19 @@ PlannerOptions planner_options(const Args& args, const std::string& default_meth
   opt.budget.cycle_ms = args.get_double("budget-ms", 0.0, 0.0, 10000.0);
   // The 20-node quadrature per mixture component instead of the table.
   if (args.flag("risk-exact")) opt.risk.tabulated = false;
+  // Agent positions drawn from the mixtures instead of the exact disk
+  // probability (the checked alternative, for the evaluation's ablation).
+  if (args.flag("risk-mc")) opt.risk.estimator = RiskEstimator::kMonteCarlo;
   // The risk cost (paper eq. 13) and the mixture components' spread.
   opt.risk.w_soft = args.get_double("w-soft", opt.risk.w_soft, 0.0, 1e9);
   opt.risk.w_hard = args.get_double("w-hard", opt.risk.w_hard, 0.0, 1e9);
   opt.risk.threshold = args.get_double("risk-threshold", opt.risk.threshold, 1e-6, 1.0 - 1e-6);
   opt.risk.sigma = args.get_double("sigma", opt.risk.sigma, 0.011, 20.0);
+  // Outside the model's training ranges (docs/planner.md): the widening of
+  // the flagged agents' mixtures, or no check at all.
+  opt.risk.ood_sigma_scale =
+      args.get_double("ood-sigma-scale", opt.risk.ood_sigma_scale, 1.0, 20.0);
+  if (args.flag("no-range-check")) opt.prediction.check_ranges = false;
   // float32 predictor products even where bf16 ones would run.
   if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
   return opt;

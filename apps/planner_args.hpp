@@ -2,6 +2,9 @@
 //   --method NAME   tracking, ours (default), b1, b2, b3, b4
 //   --model FILE    predictor weights (default: the shipped models/garpm.safetensors)
 //   --samples M --clusters C --rollouts B --threads T --budget-ms X
+//   --risk-exact --fp32 --w-soft W --w-hard W --risk-threshold P --sigma S
+//   --ood-sigma-scale S   sigma factor of agents outside the training ranges
+//   --no-range-check      do not check scenes against the training ranges
 #pragma once
 
 #include <string>

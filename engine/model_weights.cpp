@@ -1,6 +1,7 @@
 #include "engine/model_weights.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -172,6 +173,99 @@ Status parse_arch(const std::string& text, ModelArch* out) {
   }
 }
 
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+Status ranges_error(const char* field, const std::string& what) {
+  return Status::format(StatusCode::kModelError, "model metadata 'training_ranges' field '%s': %s",
+                        field, what.c_str());
+}
+
+// A finite number >= 0 (> 0 when `positive`).
+Status read_nonnegative(const json& j, const char* key, bool positive, double* out) {
+  const auto it = j.find(key);
+  if (it == j.end()) return ranges_error(key, "missing");
+  if (!it->is_number()) return ranges_error(key, "not a number");
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) return ranges_error(key, "not finite");
+  if (v < 0.0 || (positive && v == 0.0)) {
+    return ranges_error(key, num(v) + (positive ? ": must be > 0" : ": must be >= 0"));
+  }
+  *out = v;
+  return Status::ok();
+}
+
+// [lo, hi], both finite and >= 0, lo <= hi.
+Status read_interval(const json& j, const char* key, double* lo, double* hi) {
+  const auto it = j.find(key);
+  if (it == j.end()) return ranges_error(key, "missing");
+  if (!it->is_array() || it->size() != 2 || !(*it)[0].is_number() || !(*it)[1].is_number()) {
+    return ranges_error(key, "not [lo, hi]");
+  }
+  const double a = (*it)[0].get<double>(), b = (*it)[1].get<double>();
+  if (!std::isfinite(a) || !std::isfinite(b)) return ranges_error(key, "not finite");
+  if (a < 0.0) return ranges_error(key, "lo = " + num(a) + ": must be >= 0");
+  if (a > b) {
+    return ranges_error(key, "lo = " + num(a) + " > hi = " + num(b));
+  }
+  *lo = a;
+  *hi = b;
+  return Status::ok();
+}
+
+}  // namespace
+
+Status parse_training_ranges(const std::string& text, TrainingRanges* out) {
+  try {
+    const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded()) {
+      // Python's json.dumps writes NaN and Infinity for non-finite floats:
+      // not JSON, so a non-finite range ends here.
+      return Status(StatusCode::kModelError,
+                    "model metadata 'training_ranges' is not valid JSON (NaN, Infinity or a "
+                    "number beyond double are not JSON)");
+    }
+    if (!j.is_object()) {
+      return Status(StatusCode::kModelError,
+                    "model metadata 'training_ranges' is not a JSON object");
+    }
+    TrainingRanges r;
+    const auto version = j.find("version");
+    if (version == j.end()) return ranges_error("version", "missing");
+    if (!version->is_number_integer() || version->get<std::int64_t>() != 1) {
+      return ranges_error("version", version->dump().substr(0, 40) + ": this engine reads 1");
+    }
+    if (Status s = read_nonnegative(j, "agent_radius", true, &r.agent_radius); !s) return s;
+    if (Status s = read_interval(j, "agent_speed", &r.agent_speed_lo, &r.agent_speed_hi); !s) {
+      return s;
+    }
+    if (Status s = read_interval(j, "ego_speed", &r.ego_speed_lo, &r.ego_speed_hi); !s) return s;
+    if (Status s = read_nonnegative(j, "agent_distance_max", false, &r.agent_distance_max); !s) {
+      return s;
+    }
+    if (Status s = read_nonnegative(j, "agent_gap_min", false, &r.agent_gap_min); !s) return s;
+    const auto count = j.find("agents_max");
+    if (count == j.end()) return ranges_error("agents_max", "missing");
+    if (!count->is_number_integer()) return ranges_error("agents_max", "not an integer");
+    const std::int64_t n = count->get<std::int64_t>();
+    if (n < 0 || n > 1000000) {
+      return ranges_error("agents_max", std::to_string(n) + ": must be in [0, 1000000]");
+    }
+    r.agents_max = static_cast<int>(n);
+    r.present = true;
+    *out = r;
+    return Status::ok();
+  } catch (const std::exception& e) {
+    return Status::format(StatusCode::kModelError, "model metadata 'training_ranges': %s",
+                          e.what());
+  }
+}
+
 std::vector<TensorSpec> expected_tensors(const ModelArch& a) {
   const std::int64_t d = a.d, v = a.vocab, eh = a.edge_hidden, f = a.ffn;
   std::vector<TensorSpec> t;
@@ -328,6 +422,10 @@ Status Model::from_file(const SafetensorsFile& file, Model* out) {
 
     if (const std::string* s = file.find_metadata("vocab_tolerance")) m.vocab_tolerance_ = *s;
     if (const std::string* s = file.find_metadata("training")) m.training_ = *s;
+    // Older files have no ranges: then nothing is checked, which is no error.
+    if (const std::string* s = file.find_metadata("training_ranges")) {
+      if (Status st = parse_training_ranges(*s, &m.training_ranges_); !st) return st;
+    }
     *out = std::move(m);
     return Status::ok();
   } catch (const std::exception& e) {

@@ -74,6 +74,30 @@ struct ModelArch {
 // keys are ignored) and validates it.
 Status parse_arch(const std::string& json_text, ModelArch* out);
 
+// What the predictor saw in training (the metadata's "training_ranges" JSON,
+// written by python/aimppi_model/ranges.py), against which the planner checks
+// each scene (docs/planner.md, "Outside the training ranges"). Measured over
+// every 0.1 s step of the training split; positions as the planner sees them:
+// the ego's state (rear axle), the agents' box centres.
+struct TrainingRanges {
+  bool present = false;         // false: the file has no ranges (older models)
+  int version = 1;              // of the JSON layout; this engine reads 1
+  double agent_radius = 0.0;    // m, > 0: the radius the agent figures were measured in
+  double agent_speed_lo = 0.0;  // m/s, the other vehicles' speeds within agent_radius
+  double agent_speed_hi = 0.0;  //   [lo, hi]
+  double ego_speed_lo = 0.0;    // m/s, the ego's speeds [lo, hi]
+  double ego_speed_hi = 0.0;
+  double agent_distance_max = 0.0;  // m, largest ego-agent distance within agent_radius
+  double agent_gap_min = 0.0;       // m, agent to the nearest other agent: 0.1 % quantile
+  int agents_max = 0;               // most agents within agent_radius at one step
+};
+
+// Parses and checks the "training_ranges" JSON: "version" 1, every field
+// present, finite and >= 0 (agent_radius > 0), each [lo, hi] with lo <= hi;
+// unknown keys are ignored. Failures are kModelError naming the key and the
+// field. On success out->present is true.
+Status parse_training_ranges(const std::string& json_text, TrainingRanges* out);
+
 struct TensorSpec {
   std::string name;
   std::vector<std::int64_t> shape;
@@ -120,6 +144,8 @@ class Model {
   // Metadata strings of the file ("vocab_tolerance", "training"; empty when absent).
   const std::string& vocab_tolerance() const { return vocab_tolerance_; }
   const std::string& training() const { return training_; }
+  // The metadata's "training_ranges" (present = false when the file has none).
+  const TrainingRanges& training_ranges() const { return training_ranges_; }
   // Number of learnt scalars (vocabulary poses excluded).
   std::int64_t parameter_count() const { return parameters_; }
   bool loaded() const { return !storage_.empty(); }
@@ -133,6 +159,7 @@ class Model {
   ModelArch arch_;
   ModelWeights weights_{};
   std::string vocab_tolerance_, training_;
+  TrainingRanges training_ranges_;
   std::int64_t parameters_ = 0;
   aimppi::detail::AlignedVector<float> storage_;
 };

@@ -113,7 +113,7 @@ void decode(Source& s, Scene& scene, Map& map) {
   for (int a = s.count(10); a > 0; --a) {
     AgentTrack t;
     t.id = s.count(15);
-    t.type = static_cast<AgentType>(s.count(2));
+    t.type = static_cast<AgentType>(s.count(3));
     t.length = s.value(0.5, 8);
     t.width = s.value(0.5, 3);
     for (int h = s.count(14); h > 0; --h) {

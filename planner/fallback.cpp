@@ -29,6 +29,10 @@ void make_fallback_plan(const VehicleParams& vehicle, const FallbackOptions& fal
   plan.degraded = false;
   plan.diagnostics.intent_count = 0;
   plan.diagnostics.overlapping_agents = 0;
+  plan.diagnostics.ranges_checked = false;  // no scene was checked
+  plan.diagnostics.ood_agents = 0;
+  plan.diagnostics.ood_reasons = 0;
+  plan.diagnostics.out_of_distribution = false;
   plan.diagnostics.chosen = {};
   plan.diagnostics.min_cost = plan.diagnostics.mean_cost = 0.0;
   plan.diagnostics.effective_sample_size = 0.0;

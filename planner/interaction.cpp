@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "planner/ood.hpp"
 #include "planner/scene_checks.hpp"
 
 namespace aimppi::detail {
@@ -46,6 +47,13 @@ struct InteractionStage::Impl {
   KMeans kmeans;
   kernels::RiskGeometry geometry;
   std::vector<float> disk_table;  // see RiskOptions::tabulated
+  // Outside the training ranges (planner/ood.hpp): reasons per agent
+  // [max_agents + 1] (0 = ego), the cycle's summary, the widened geometry.
+  RangeCheck range_check;
+  std::vector<std::uint32_t> agent_ood;
+  RangeFlags ood;
+  kernels::RiskGeometry ood_geometry;
+  std::vector<float> ood_disk_table;
 
   int samples = 0, steps = 0, stride = 0, tokens = 0;
   int groups = 0, units = 0, rollouts = 0, max_agents = 0;
@@ -87,6 +95,9 @@ struct InteractionStage::Impl {
   std::vector<Scratch> scratch;
   Scratch diag;  // for diagnose()
 
+  const kernels::RiskGeometry& geometry_of(int a) const {
+    return agent_ood[a] != 0 ? ood_geometry : geometry;
+  }
   void weights_for_group(int g, Scratch& s) const;
   void gather_ego(const SampleView& v, int unit, int k, Scratch& s) const;
   void mixture_at(int g, int a, int k, const Scratch& s, Scratch& m) const;
@@ -173,6 +184,8 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   const int a_cap = m.max_agents + 1;
   m.agent_index.assign(a_cap, -1);
   m.agent_id.assign(a_cap, 0);
+  m.agent_ood.assign(a_cap, 0);
+  m.range_check.setup(model.training_ranges(), p.check_ranges);
   m.candidates.reserve(kMaxSceneAgents);
   m.ids.reserve(kMaxSceneAgents);
   m.trajectory.assign(kHistorySamples, {});
@@ -228,15 +241,9 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
                           o.risk.sigma, r_pair, o.risk.sigma, b, kernels::kDiskMaxB,
                           r_pair / kernels::kDiskMaxB);
   }
-  if (o.risk.tabulated) {
-    m.disk_table.assign(kernels::disk_table_size(b, kDiskTablePerSigma), 0.0f);
-    kernels::build_disk_table(b, kDiskTablePerSigma, m.disk_table.data(),
-                              static_cast<int>(m.disk_table.size()));
-    m.geometry.table = m.disk_table.data();
-    m.geometry.table_size = static_cast<int>(m.disk_table.size());
-    m.geometry.table_rim = kernels::disk_table_rim(b, kDiskTablePerSigma);
-    m.geometry.table_inv_step = static_cast<float>(kDiskTablePerSigma);
-  }
+  if (o.risk.tabulated) tabulate_disk(m.geometry, kDiskTablePerSigma, m.disk_table);
+  m.ood_geometry =
+      widened_geometry(m.geometry, o.risk.ood_sigma_scale, kDiskTablePerSigma, m.ood_disk_table);
   return Status::ok();
 }
 
@@ -385,6 +392,8 @@ Status InteractionStage::prepare(const Scene& scene, const Point2& origin) {
   Impl& m = *impl_;
   if (Status s = m.encode_map(scene, origin); !s) return s;
   if (Status s = m.select_agents(scene, origin); !s) return s;
+  // Predictor agent a >= 1 is scene agent agent_index[a].
+  m.ood = m.range_check.check(scene, &m.agent_index[1], m.agents - 1, &m.agent_ood[1]);
   ++m.cycle;
   m.shared_status = Status(StatusCode::kInternal, "interaction: encode() did not run this cycle");
   return Status::ok();
@@ -538,7 +547,8 @@ void InteractionStage::Impl::monte_carlo(int g, int a, int k, int n, Scratch& s,
                                          std::uint32_t unit) const {
   using Philox = r123::Philox4x32;
   const int draws = opt.risk.mc_draws;
-  const float r = geometry.ego_radius + geometry.agent_radius, r2 = r * r;
+  const kernels::RiskGeometry& geo = geometry_of(a);  // the agent's sigma
+  const float r = geo.ego_radius + geo.agent_radius, r2 = r * r;
   for (int i = 0; i < n; ++i) s.p[i] = 0.0f;
   Philox::key_type key = {
       {static_cast<std::uint32_t>(opt.mppi.seed), static_cast<std::uint32_t>(opt.mppi.seed >> 32)}};
@@ -553,17 +563,17 @@ void InteractionStage::Impl::monte_carlo(int g, int a, int k, int n, Scratch& s,
     while (b + 1 < rollouts && u0 >= acc) acc += s.mw[++b];
     const float u1 = (static_cast<float>(bits[1] >> 8) + 1.0f) * 0x1p-24f;
     const float u2 = static_cast<float>(bits[2] >> 8) * 0x1p-24f;
-    const float rad = static_cast<float>(geometry.sigma) * std::sqrt(-2.0f * std::log(u1));
+    const float rad = static_cast<float>(geo.sigma) * std::sqrt(-2.0f * std::log(u1));
     const float px = s.mx[b] + rad * std::cos(6.2831853f * u2);
     const float py = s.my[b] + rad * std::sin(6.2831853f * u2);
     for (int i = 0; i < n; ++i) {
       bool hit = false;
-      for (int c = 0; c < geometry.agent_circles && !hit; ++c) {
-        const float ax = px + geometry.agent_offsets[c] * s.mc[b];
-        const float ay = py + geometry.agent_offsets[c] * s.ms[b];
-        for (int e = 0; e < geometry.ego_circles && !hit; ++e) {
-          const float dx = ax - (s.ex[i] + geometry.ego_offsets[e] * s.ec[i]);
-          const float dy = ay - (s.ey[i] + geometry.ego_offsets[e] * s.es[i]);
+      for (int c = 0; c < geo.agent_circles && !hit; ++c) {
+        const float ax = px + geo.agent_offsets[c] * s.mc[b];
+        const float ay = py + geo.agent_offsets[c] * s.ms[b];
+        for (int e = 0; e < geo.ego_circles && !hit; ++e) {
+          const float dx = ax - (s.ex[i] + geo.ego_offsets[e] * s.ec[i]);
+          const float dy = ay - (s.ey[i] + geo.ego_offsets[e] * s.es[i]);
           hit = dx * dx + dy * dy <= r2;
         }
       }
@@ -600,9 +610,9 @@ void InteractionStage::risk(int unit, const SampleView& v, float* risk_cost) {
       if (mc) {
         m.monte_carlo(g, a, k, n, s, static_cast<std::uint32_t>(unit));
       } else {
-        m.kernels->mixture_risk(m.geometry, s.ex.data(), s.ey.data(), s.ec.data(), s.es.data(), n,
-                                s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
-                                m.rollouts, s.p.data(), s.survival.data());
+        m.kernels->mixture_risk(m.geometry_of(a), s.ex.data(), s.ey.data(), s.ec.data(),
+                                s.es.data(), n, s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(),
+                                s.mw.data(), m.rollouts, s.p.data(), s.survival.data());
       }
       s.evaluations += static_cast<double>(n) * m.rollouts;
     }
@@ -618,6 +628,7 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
                                 const float* weights, int samples, Diagnostics& d) {
   Impl& m = *impl_;
   d.overlapping_agents = m.overlapping;
+  report_ranges(m.range_check, m.ood, d);
   d.clusters = m.active;
   std::fill(d.cluster_sizes.begin(), d.cluster_sizes.end(), 0);
   if (uses_clusters(m.method)) {
@@ -665,8 +676,8 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
     for (int a = 1; a < m.agents; ++a) {
       if (!out.simulated[a]) continue;
       m.mixture_at(best, a, k, s, s);
-      m.kernels->mixture_risk(m.geometry, s.ex.data(), s.ey.data(), s.ec.data(), s.es.data(), 1,
-                              s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
+      m.kernels->mixture_risk(m.geometry_of(a), s.ex.data(), s.ey.data(), s.ec.data(), s.es.data(),
+                              1, s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
                               m.rollouts, s.p.data(), s.survival.data());
     }
     d.collision_profile[k - 1] = 1.0 - s.survival[0];
@@ -679,6 +690,7 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
   for (int a = 1; a < m.agents; ++a) {
     AgentIntent in;
     in.id = m.agent_id[a];
+    in.ood = m.agent_ood[a];
     const float* w_final =
         &s.weights[(static_cast<std::size_t>(a) * m.tokens + (m.tokens - 1)) * m.rollouts];
     for (int b = 0; b < m.rollouts; ++b) {

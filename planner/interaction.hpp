@@ -1,7 +1,8 @@
 // The interaction-aware stages of a planning cycle (paper, Algorithm 1):
 //
 //   prepare(scene)   serial: choose the agents, tokenise their histories and
-//                    the ego's, segment the map (ego-centred frame)
+//                    the ego's, segment the map (ego-centred frame), check
+//                    the agents against the training ranges (planner/ood.hpp)
 //   encode()         serial, may overlap the MPPI rollouts (reads only what
 //                    prepare() set): the predictor's map keys/values and
 //                    shared history pass
@@ -12,8 +13,10 @@
 //                    the ego teacher-forced to the cluster's plan
 //   risk(u)          per unit of samples: per-step mixture weights from the
 //                    accumulated log-likelihoods, joint collision
-//                    probability of each sample, risk cost
-//   diagnose(...)    serial: intents and collision profile of the plan
+//                    probability of each sample (an agent outside the
+//                    training ranges with sigma * risk.ood_sigma_scale), risk cost
+//   diagnose(...)    serial: intents, range flags and collision profile of
+//                    the plan (each agent with the geometry risk() used)
 //
 // The method (ours or a baseline) only changes how groups, ego plans and
 // weights are formed; docs/planner.md lists the differences. Everything is

@@ -125,6 +125,15 @@ Status RiskOptions::validate() const {
   if (!(s = check_nonnegative("risk.w_hard", w_hard))) return s;
   if (!(s = check_range("risk.threshold", threshold, 1e-9, 1.0 - 1e-9))) return s;
   if (!(s = check_range("risk.circles", circles, 1, 4))) return s;
+  if (!(s = check_range("risk.ood_sigma_scale", ood_sigma_scale, 1.0, 20.0))) return s;
+  // The widened sigma obeys sigma's own upper bound.
+  if (sigma * ood_sigma_scale > 20.0) {
+    return Status::format(
+        StatusCode::kInvalidOption,
+        "risk.ood_sigma_scale = %g: risk.sigma * ood_sigma_scale = %g * %g = %g m "
+        "must be <= 20 m, the bound of risk.sigma",
+        ood_sigma_scale, sigma, ood_sigma_scale, sigma * ood_sigma_scale);
+  }
   return check_range("risk.mc_draws", mc_draws, 16, 65536);
 }
 

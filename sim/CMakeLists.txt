@@ -3,7 +3,7 @@
 # aimppi_planner, aimppi::step_bicycle.
 aimppi_library(aimppi_sim
   SOURCES geometry.cpp road.cpp agent.cpp scenario.cpp scenario_json.cpp policies.cpp
-          policy_options.cpp stats.cpp replay.cpp panel.cpp
+          policy_options.cpp stats.cpp replay.cpp replay_set.cpp panel.cpp
           planner_controller.cpp world.cpp metrics.cpp npz.cpp episode_io.cpp datagen.cpp
   DEPENDS aimppi_graph TBB::tbb
   PRIVATE_DEPENDS nlohmann_json::nlohmann_json)

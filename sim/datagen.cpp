@@ -67,18 +67,20 @@ EpisodeSpec draw_episode_spec(const DataGenOptions& o, int index) {
   g.approach_length = rng.uniform(10.0, 40.0);
   g.turn_radius = rng.uniform(std::max(1.5 * g.lane_width, 7.0), 14.0);
   auto& t = c.traffic;
-  const int max_count[3] = {7, 4, 6};
+  // Up to the simulator's 12 vehicles, so that the evaluation's dense
+  // streams (9-12 vehicles) are inside the training ranges.
+  const int max_count[3] = {12, 12, 12};
   const int min_count[3] = {2, 1, 1};
   const int k = static_cast<int>(kind);
   t.count = min_count[k] + static_cast<int>(rng.index(max_count[k] - min_count[k] + 1));
-  t.gap.lo = rng.uniform(4.0, 12.0);
+  t.gap.lo = rng.uniform(3.0, 12.0);
   t.gap.hi = t.gap.lo + rng.uniform(2.0, 15.0);
   const double lead = rng.uniform(-10.0, 25.0);
   t.lead_offset = {lead - 4.0, lead + 4.0};
   const double arrival = rng.uniform(-2.5, 2.5);
   t.arrival_offset = {arrival - 1.0, arrival + 1.0};
   auto& a = c.agents;
-  a.desired_speed.lo = rng.uniform(4.0, 9.0);
+  a.desired_speed.lo = rng.uniform(3.0, 14.0);
   a.desired_speed.hi = a.desired_speed.lo + rng.uniform(0.5, 3.0);
   // Half the episodes share one cooperativeness, half draw one per agent.
   const double shared = rng.uniform();
@@ -90,8 +92,8 @@ EpisodeSpec draw_episode_spec(const DataGenOptions& o, int index) {
   // agents that will not yield.
   const double brake = rng.uniform(2.0, 4.0);  // >= yield_decel (1-2), <= max_decel (6-8)
   a.cut_in_decel = {brake, brake + 1.0};
-  c.ego.initial_speed = rng.uniform(0.0, 8.0);
-  c.ego.target_speed = rng.uniform(4.0, 9.0);
+  c.ego.initial_speed = rng.uniform(0.0, 10.0);
+  c.ego.target_speed = rng.uniform(4.0, 12.0);
   e.config = c;
 
   const double w[] = {o.weight_random, o.weight_probe, o.weight_lane_follow, o.weight_gap_accept,

@@ -14,10 +14,21 @@ PlannerController::PlannerController(const PlannerOptions& options, const Planne
 PlannerController::~PlannerController() = default;
 
 std::vector<std::string> PlannerController::report_channels() const {
-  std::vector<std::string> names = {
-      "fallback",  "min_cost", "mean_cost",  "effective_sample_size", "cost_total",
-      "cost_risk", "plan_ms",  "degraded",   "intent_agent",          "p_yield",
-      "p_proceed", "risk_max", "over_budget"};
+  std::vector<std::string> names = {"fallback",
+                                    "min_cost",
+                                    "mean_cost",
+                                    "effective_sample_size",
+                                    "cost_total",
+                                    "cost_risk",
+                                    "plan_ms",
+                                    "degraded",
+                                    "intent_agent",
+                                    "p_yield",
+                                    "p_proceed",
+                                    "risk_max",
+                                    "over_budget",
+                                    "ood_agents",
+                                    "out_of_distribution"};
   if (has_shadow_) {
     names.emplace_back("shadow_p_yield");
     names.emplace_back("shadow_p_proceed");
@@ -53,6 +64,7 @@ Status PlannerController::reset(const EgoTask& task, std::uint64_t seed) {
     const Box& box = task.barriers[b];
     AgentTrack t;
     t.id = kBarrierId0 - static_cast<std::int32_t>(b);
+    t.type = AgentType::kStatic;
     t.length = box.length;
     t.width = box.width;
     t.history.assign(21, AgentPose{box.x, box.y, box.heading, 0.0});
@@ -111,7 +123,9 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
                     focus >= 0 ? d.intents[focus].p_yield : 0.0,
                     focus >= 0 ? d.intents[focus].p_proceed : 0.0,
                     risk_max,
-                    plan.over_budget ? 1.0 : 0.0};
+                    plan.over_budget ? 1.0 : 0.0,
+                    static_cast<double>(d.ood_agents),
+                    d.out_of_distribution ? 1.0 : 0.0};
   if (has_shadow_) {
     // The shadow plans on the same scene; only its beliefs are kept.
     const Plan& sp = shadow_->plan(scene_);

@@ -95,12 +95,15 @@ Status find_cue_situation(const ScenarioConfig& config, PolicyKind policy,
 }
 
 Status replay(const Situation& s, PolicyKind plan, std::int32_t agent_id, double coop,
-              ReplayOutcome* out, EpisodeLog* log_out) {
+              ReplayOutcome* out, EpisodeLog* log_out, const RunOptions& run) {
+  if (!run.coop_overrides.empty()) {
+    return Status(StatusCode::kInvalidOption, "replay: run options carry coop_overrides");
+  }
   Scenario sc;
   if (Status st = build_scenario(s.config, &sc); !st) return st;
   auto controller = make_switch_controller(make_policy(s.policy, s.options),
                                            make_policy(plan, default_policy_options(plan)), s.step);
-  RunOptions ro;
+  RunOptions ro = run;
   if (coop >= 0.0) ro.coop_overrides.push_back({agent_id, s.step, coop});
   EpisodeLog log;
   if (Status st = run_episode(sc, *controller, ro, s.config.seed, &log); !st) return st;

@@ -109,6 +109,11 @@ struct PredictionOptions {
   double temperature = 1.0;    // sampling temperature, (0, 100]
   int kmeans_iterations = 4;   // Lloyd iterations after the seeded k-means++ start, 0..100
   Precision precision = Precision::kBf16;  // of the predictor's products (see Precision)
+  // Compare each scene with the model file's training ranges and flag the
+  // predicted agents outside them (Diagnostics::out_of_distribution,
+  // AgentIntent::ood; their risk uses risk.ood_sigma_scale). A model file
+  // without ranges is not checked (Diagnostics::ranges_checked = false).
+  bool check_ranges = true;
   Status validate() const;
 };
 
@@ -138,6 +143,13 @@ struct RiskOptions {
   // error < 3e-7) instead of the 20-node quadrature per component; the
   // risk stage's cost drops by about an order of magnitude.
   bool tabulated = true;
+  // The mixture components of an agent flagged outside the training ranges
+  // (prediction.check_ranges) get std sigma * ood_sigma_scale: the predictor
+  // is not trusted there, so its rollouts are widened - conservative for
+  // the rollouts that pass near the ego, which then cost more. In [1, 20];
+  // sigma * ood_sigma_scale must also be <= 20 m, the bound of sigma itself
+  // (the kernel's domain R / sigma <= 200 only gets easier). 1 = no widening.
+  double ood_sigma_scale = 3.0;
   Status validate() const;
 };
 

@@ -44,7 +44,22 @@ struct AgentIntent {
   double p_yield = 0.0;
   double p_proceed = 0.0;
   double p_no_conflict = 0.0;
+  std::uint32_t ood = 0;  // why the agent is outside the training ranges: kOod* bits, 0 = inside
 };
+
+// Reasons a scene is outside the predictor's training ranges (the model
+// file's "training_ranges"; docs/planner.md, "Outside the training ranges").
+// Per agent: its current speed (history.back().speed) outside the agents'
+// speed range; its distance to the ego (rear axle to box centre) beyond the
+// largest seen; another agent of the scene nearer to it than the smallest
+// gap seen. Per scene, set on every predicted agent: the ego's speed outside
+// its range; more agents within the model's agent_radius than ever seen.
+// Tracks of type AgentType::kStatic are neither checked nor counted.
+inline constexpr std::uint32_t kOodAgentSpeed = 1;
+inline constexpr std::uint32_t kOodAgentDistance = 2;
+inline constexpr std::uint32_t kOodAgentGap = 4;
+inline constexpr std::uint32_t kOodEgoSpeed = 8;
+inline constexpr std::uint32_t kOodAgentCount = 16;
 
 struct Diagnostics {
   std::uint64_t cycle = 0;  // cycles run since construction or reset
@@ -66,6 +81,16 @@ struct Diagnostics {
   int overlapping_agents = 0;
   int intent_count = 0;
   std::vector<AgentIntent> intents;  // per predicted agent, nearest first
+  // The scene against the model's training ranges (interaction-aware
+  // methods with prediction.check_ranges and a model file that has them;
+  // otherwise ranges_checked is false and nothing is flagged). A flag, not
+  // an error: the status stays ok; flagged agents' risk is widened
+  // (risk.ood_sigma_scale).
+  bool ranges_checked = false;
+  int ood_agents = 0;                // predicted agents with a kOod* reason
+  std::uint32_t ood_reasons = 0;     // OR of every agent's and the scene's reasons (the
+                                     // scene's also when no agent is predicted)
+  bool out_of_distribution = false;  // any reason this cycle
   // Joint collision probability of the plan's trajectory at steps 1..T
   // against the predictions of the cluster carrying the most weight.
   std::vector<double> collision_profile;

@@ -39,7 +39,17 @@ struct AgentPose {
   double speed = 0.0;
 };
 
-enum class AgentType : std::uint8_t { kVehicle = 0, kCyclist = 1, kPedestrian = 2 };
+enum class AgentType : std::uint8_t {
+  kVehicle = 0,
+  kCyclist = 1,
+  kPedestrian = 2,
+  // A standing obstacle given as a track (e.g. a lane-end barrier): predicted
+  // like any agent, but left out of the training-range check
+  // (docs/planner.md, "Outside the training ranges"): the training data hold
+  // such obstacles apart from the agents, so neither their number nor their
+  // distance to passing traffic was ever measured.
+  kStatic = 3,
+};
 
 // An observed agent: its recent history at a fixed 0.1 s spacing, oldest first;
 // history.back() is the current pose.

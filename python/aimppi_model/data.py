@@ -31,7 +31,8 @@ def load_episode(path):
     mode = np.concatenate([np.zeros((len(z["time"]), 1), np.uint8), z["agent_mode"]], 1)
     return {"poses": poses, "valid": np.isfinite(poses).all(-1), "lanes": lanes, "meta": meta,
             "lane_ids": info[:, 0].astype(int), "ego_speed": z["ego"][:, 3],
-            "coop": coop, "mode": mode, "route": z["route"], "path": path}
+            "coop": coop, "mode": mode, "route": z["route"], "path": path,
+            "agent_params": z["agent_params"]}
 
 
 def episode_files(root):

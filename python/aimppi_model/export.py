@@ -57,10 +57,14 @@ def read_safetensors(path):
     return out, meta
 
 
-def export_model(model, path, tolerance, training):
+def export_model(model, path, tolerance, training, ranges=None):
+    """ranges: the training ranges (aimppi_model.ranges) the planner checks
+    scenes against; None leaves them out (the planner then checks nothing)."""
     tensors = {k: v.detach().numpy().astype(np.float32) for k, v in model.state_dict().items()}
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "arch": model.arch_json(),
             "vocab_tolerance": repr(float(tolerance)), "training": json.dumps(training)}
+    if ranges is not None:
+        meta["training_ranges"] = json.dumps(ranges)
     write_safetensors(path, tensors, meta)
 
 
@@ -163,13 +167,20 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="aimppi_model.export")
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--out", default="models/garpm.safetensors")
-    p.add_argument("--data", help="dataset root (fixture scene from its test split)")
+    p.add_argument("--data", help="dataset root: the training ranges from its train split, "
+                   "the fixture scene from its test split")
     p.add_argument("--fixtures", default="", help="directory for the golden fixtures")
     a = p.parse_args(argv)
     torch.set_num_threads(2)
     model, ck = load_checkpoint(a.checkpoint)
     training = {k: v for k, v in ck["training"].items() if k != "history"}
-    export_model(model, a.out, ck["tolerance"], training)
+    ranges = None
+    if a.data:
+        from .ranges import training_ranges
+        ranges = training_ranges([f for f in data.episode_files(a.data)
+                                  if data.split_of(f) == "train"])
+        print("training ranges:", json.dumps(ranges))
+    export_model(model, a.out, ck["tolerance"], training, ranges)
     back, _ = load_model(a.out)
     print("wrote %s (%d bytes)" % (a.out, os.path.getsize(a.out)))
     if a.fixtures:

@@ -74,9 +74,12 @@ class Cli(unittest.TestCase):
             self.assertIn(stage, j["stage_median_ms"])
 
     def test_scenario_with_each_method(self):
+        # Two of them with the training-range options (accepted as documented).
+        extra = {"b3": ["--ood-sigma-scale", "2"], "b4": ["--no-range-check"]}
         for method in ("ours", "b1", "b2", "b3", "b4"):
             r = run("run", "--scenario", "onramp-merge", "--method", method, "--seed", "1003",
-                    "--samples", "256", "--clusters", "4", "--rollouts", "8", "--json")
+                    "--samples", "256", "--clusters", "4", "--rollouts", "8", "--json",
+                    *extra.get(method, []))
             self.assertEqual(r.returncode, 0, method + ": " + r.stderr)
             j = json.loads(r.stdout)
             self.assertIn("collision", j["metrics"], method)
@@ -91,6 +94,10 @@ class Cli(unittest.TestCase):
             (["run", "--scenario", "left-turn", "--method", "b9"], "--method"),
             (["run", "--scenario", "left-turn", "--model", "/nonexistent.safetensors"],
              "/nonexistent.safetensors"),
+            (["run", "--scenario", "left-turn", "--ood-sigma-scale", "0.5"], "--ood-sigma-scale"),
+            # sigma * ood_sigma_scale = 30 m > 20 m: refused by the planner's options.
+            (["run", "--scenario", "left-turn", "--sigma", "10", "--ood-sigma-scale", "3"],
+             "risk.ood_sigma_scale"),
         ]
         for args, needle in cases:
             r = run(*args)

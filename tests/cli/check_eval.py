@@ -56,6 +56,10 @@ class EvalSmoke(unittest.TestCase):
             self.assertFalse(m["collision"] and m["deadlock"])
             self.assertGreater(r["plan_ms_mean"], 0.0)
             self.assertEqual(r["over_budget_steps"], 0)  # no budget set, none over it
+            # Steps outside the model's training ranges: a count (0 for a
+            # model file without ranges), at most one per planning step.
+            self.assertIsInstance(r["ood_steps"], int)
+            self.assertTrue(0 <= r["ood_steps"] <= round(m["duration"] / 0.1) + 1, r)
             self.assertTrue(os.path.exists(os.path.join(self.out, r["log"])))
         summary = json.load(open(os.path.join(self.out, "summary.json")))
         self.assertTrue(summary["complete"])
@@ -135,10 +139,12 @@ class EvalSmoke(unittest.TestCase):
         self.assertEqual(redo[0]["metrics"], lost["metrics"], "a rerun must be reproducible")
 
     def test_3_other_settings_refused(self):
-        r = subprocess.run(eval_cmd(self.out, "--rollouts", "8"), capture_output=True, text=True,
-                           timeout=60)
-        self.assertEqual(r.returncode, 2)
-        self.assertIn("other settings", r.stderr)
+        # The training-range options are settings too (listed when not the defaults).
+        for extra in (["--rollouts", "8"], ["--ood-sigma-scale", "2"], ["--no-range-check"]):
+            r = subprocess.run(eval_cmd(self.out, *extra), capture_output=True, text=True,
+                               timeout=60)
+            self.assertEqual(r.returncode, 2, extra)
+            self.assertIn("other settings", r.stderr)
 
     def test_3b_missing_settings(self):
         # Without eval.json, records stamped with these settings resume and

@@ -44,6 +44,11 @@ TEST(EvalRecords, AGoodRecordPasses) {
   failed.erase("metrics");
   failed["error"] = "scenario: bad";
   EXPECT_EQ(check_record(failed, 1000), "");
+  // ood_steps (steps whose plan was outside the training ranges) is
+  // optional: records made before it resume.
+  json ood = good_record(4, "x");
+  ood["ood_steps"] = 12;
+  EXPECT_EQ(check_record(ood, 1000), "");
 }
 
 TEST(EvalRecords, EachBadFieldIsNamed) {
@@ -58,6 +63,8 @@ TEST(EvalRecords, EachBadFieldIsNamed) {
       {"metrics.gap_after_merge", [](json& r) { r["metrics"]["gap_after_merge"] = "none"; }},
       {"plan_ms_mean", [](json& r) { r["plan_ms_mean"] = json::array(); }},
       {"fallback_steps", [](json& r) { r["fallback_steps"] = -1; }},
+      {"ood_steps", [](json& r) { r["ood_steps"] = -2; }},
+      {"ood_steps", [](json& r) { r["ood_steps"] = "none"; }},
       {"seed", [](json& r) { r["seed"] = 1.5; }},
       {"seed", [](json& r) { r["seed"] = 2000; }},  // not base + run
       {"scenario", [](json& r) { r["scenario"] = 7; }},

@@ -187,6 +187,76 @@ TEST(Loader, MetadataChecks) {
             std::string::npos);
 }
 
+// The optional "training_ranges" metadata: parsed when present, absent in
+// older files (no error, present = false), refused naming the key and the
+// field when malformed.
+TEST(Loader, TrainingRanges) {
+  const auto t = good_tensors();
+  const std::string good =
+      R"({"version": 1, "agent_radius": 60.0, "agent_speed": [0.0, 17.5], "ego_speed": [0.5, 16],)"
+      R"( "agent_distance_max": 59.9, "agent_gap_min": 6.25, "agents_max": 7, "episodes": 3})";
+  auto with_ranges = [&](const std::string& value) {
+    auto md = test::default_metadata(test::small_arch());
+    md.emplace_back("training_ranges", value);
+    return test::write_safetensors(t, md);
+  };
+  {
+    const auto bytes = with_ranges(good);
+    Model m;
+    const Status s = Model::from_bytes(bytes.data(), bytes.size(), &m);
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    const TrainingRanges& r = m.training_ranges();
+    EXPECT_TRUE(r.present);
+    EXPECT_EQ(r.version, 1);
+    EXPECT_DOUBLE_EQ(r.agent_radius, 60.0);
+    EXPECT_DOUBLE_EQ(r.agent_speed_lo, 0.0);
+    EXPECT_DOUBLE_EQ(r.agent_speed_hi, 17.5);
+    EXPECT_DOUBLE_EQ(r.ego_speed_lo, 0.5);
+    EXPECT_DOUBLE_EQ(r.ego_speed_hi, 16.0);
+    EXPECT_DOUBLE_EQ(r.agent_distance_max, 59.9);
+    EXPECT_DOUBLE_EQ(r.agent_gap_min, 6.25);
+    EXPECT_EQ(r.agents_max, 7);
+  }
+  {
+    const auto bytes = test::random_model_bytes(test::small_arch(), 1);  // no ranges
+    Model m;
+    ASSERT_TRUE(Model::from_bytes(bytes.data(), bytes.size(), &m).is_ok());
+    EXPECT_FALSE(m.training_ranges().present);
+  }
+  // Malformed: (value, field the message must name).
+  auto edit = [&](const std::string& from, const std::string& to) {
+    std::string v = good;
+    const auto at = v.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return v.replace(at, from.size(), to);
+  };
+  const std::pair<std::string, std::string> bad[] = {
+      {"{\"version\": 1,", "not valid JSON"},
+      {"[1, 2]", "not a JSON object"},
+      {edit("\"version\": 1", "\"version\": 2"), "'version'"},
+      {edit("\"version\": 1,", ""), "'version': missing"},
+      {edit("\"agent_radius\": 60.0", "\"agent_radius\": 0"), "'agent_radius'"},
+      {edit("[0.0, 17.5]", "[18.0, 17.5]"), "'agent_speed': lo = 18 > hi = 17.5"},
+      {edit("[0.0, 17.5]", "[-1.0, 17.5]"), "'agent_speed'"},
+      {edit("[0.0, 17.5]", "[0.0]"), "'agent_speed': not [lo, hi]"},
+      // Non-finite values are not JSON (Python writes NaN, Infinity).
+      {edit("[0.5, 16]", "[0.5, 1e999]"), "not valid JSON"},
+      {edit("[0.5, 16]", "[0.5, NaN]"), "not valid JSON"},
+      {edit("[0.5, 16]", "[0.5, Infinity]"), "not valid JSON"},
+      {edit("\"ego_speed\"", "\"eggo_speed\""), "'ego_speed': missing"},
+      {edit("59.9", "-3"), "'agent_distance_max'"},
+      {edit("59.9", "\"far\""), "'agent_distance_max': not a number"},
+      {edit("6.25", "-0.5"), "'agent_gap_min'"},
+      {edit("\"agents_max\": 7", "\"agents_max\": 7.5"), "'agents_max': not an integer"},
+      {edit("\"agents_max\": 7", "\"agents_max\": -1"), "'agents_max'"},
+  };
+  for (const auto& [value, field] : bad) {
+    const std::string e = load_error(with_ranges(value));
+    EXPECT_NE(e.find("training_ranges"), std::string::npos) << value << ": " << e;
+    EXPECT_NE(e.find(field), std::string::npos) << value << ": " << e;
+  }
+}
+
 TEST(Loader, MissingFile) {
   Model m;
   const Status s = Model::load("/nonexistent/garpm.safetensors", &m);

@@ -3,7 +3,8 @@ aimppi_test(test_planner_options SOURCES test_options.cpp LIBS aimppi_graph)
 aimppi_test(test_planner_core SOURCES test_core.cpp LIBS aimppi_planner)
 aimppi_test(test_planner_closed_loop SOURCES test_closed_loop.cpp LIBS aimppi_graph)
 # Its own executable: it replaces the global allocation functions to count.
-aimppi_test(test_planner_allocations SOURCES test_allocations.cpp LIBS aimppi_graph)
+aimppi_test(test_planner_allocations SOURCES test_allocations.cpp
+  LIBS aimppi_graph nlohmann_json::nlohmann_json)
 target_compile_definitions(test_planner_allocations PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 aimppi_test(test_planner_interaction SOURCES test_interaction.cpp LIBS aimppi_graph)
 target_compile_definitions(test_planner_interaction PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -12,3 +13,6 @@ aimppi_test(test_planner_bad_inputs SOURCES test_bad_inputs.cpp LIBS aimppi_grap
 target_compile_definitions(test_planner_bad_inputs PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 aimppi_test(test_planner_threads SOURCES test_threads.cpp LIBS aimppi_graph)
 target_compile_definitions(test_planner_threads PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Scenes outside the training ranges (copies of the shipped model with ranges).
+aimppi_test(test_planner_ood SOURCES test_ood.cpp LIBS aimppi_graph nlohmann_json::nlohmann_json)
+target_compile_definitions(test_planner_ood PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -11,6 +11,7 @@
 
 #include "aimppi/aimppi.hpp"
 #include "alloc_counter.hpp"
+#include "planner/ranges_model.hpp"
 #include "planner/road_scene.hpp"
 
 using aimppi::testing::g_allocations;
@@ -79,6 +80,49 @@ TEST(Allocations, NoneWithThePredictor) {
     }
     g_counting = false;
     EXPECT_EQ(g_allocations.load(), 0) << to_string(method);
+  }
+#endif
+}
+
+// With training ranges that flag every agent (the ego's speed is outside
+// them): the check and the widened risk geometry allocate nothing either,
+// with the table and with the quadrature.
+TEST(Allocations, NoneWithAgentsOutsideTheTrainingRanges) {
+#if !AIMPPI_COUNTING
+  GTEST_SKIP() << "allocation counting is off under sanitizers";
+#else
+  testing::Ranges r;
+  r.ego_speed_lo = 20.0;  // the ego drives at 7-8 m/s
+  r.ego_speed_hi = 30.0;
+  const testing::RangesModel model(r.json(), "allocations");
+  ASSERT_FALSE(model.path.empty());
+  for (bool tabulated : {true, false}) {
+    PlannerOptions o;
+    o.method = Method::kOurs;
+    o.prediction.model_path = model.path;
+    o.mppi.samples = 256;
+    o.prediction.clusters = 4;
+    o.prediction.rollouts = 8;
+    o.execution.threads = 2;
+    o.risk.tabulated = tabulated;
+    Planner planner(o);
+    ASSERT_TRUE(planner.setup_status().is_ok()) << planner.setup_status().message();
+    testing::Road road;
+    for (int c = 0; c < 3; ++c) {
+      road.scene.ego =
+          step_bicycle(o.vehicle, road.scene.ego, planner.plan(road.scene).controls[0], 0.1);
+    }
+    g_allocations = 0;
+    g_counting = true;
+    int flagged = 0;
+    for (int c = 0; c < 5; ++c) {
+      const Plan& p = planner.plan(road.scene);
+      flagged += p.diagnostics.ood_agents;
+      road.scene.ego = step_bicycle(o.vehicle, road.scene.ego, p.controls[0], 0.1);
+    }
+    g_counting = false;
+    EXPECT_EQ(flagged, 5 * 2);
+    EXPECT_EQ(g_allocations.load(), 0) << "tabulated = " << tabulated;
   }
 #endif
 }

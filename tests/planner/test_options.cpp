@@ -85,6 +85,49 @@ TEST(Options, EachInvalidFieldIsNamed) {
   }
 }
 
+// The training-range options (docs/planner.md, "Outside the training
+// ranges"): ood_sigma_scale in [1, 20] and sigma * ood_sigma_scale <= 20 m,
+// sigma's own bound; check_ranges needs no check.
+TEST(Options, OutOfDistributionOptions) {
+  EXPECT_TRUE(PredictionOptions().check_ranges);
+  EXPECT_DOUBLE_EQ(RiskOptions().ood_sigma_scale, 3.0);
+  EXPECT_TRUE(RiskOptions().validate().is_ok());
+  for (double scale : {1.0, 20.0}) {
+    RiskOptions r;
+    r.sigma = 0.5;
+    r.ood_sigma_scale = scale;
+    EXPECT_TRUE(r.validate().is_ok()) << scale;
+  }
+  for (double scale : {0.99, 20.5, -3.0, static_cast<double>(NAN), static_cast<double>(INFINITY)}) {
+    RiskOptions r;
+    r.ood_sigma_scale = scale;
+    const Status s = r.validate();
+    EXPECT_EQ(s.code(), StatusCode::kInvalidOption) << scale;
+    EXPECT_NE(std::string(s.message()).find("risk.ood_sigma_scale"), std::string::npos)
+        << s.message();
+  }
+  RiskOptions r;
+  r.sigma = 10.0;
+  r.ood_sigma_scale = 2.0;  // 20 m: the bound itself
+  EXPECT_TRUE(r.validate().is_ok());
+  r.ood_sigma_scale = 2.5;  // 25 m
+  const Status s = r.validate();
+  EXPECT_EQ(s.code(), StatusCode::kInvalidOption);
+  EXPECT_NE(std::string(s.message()).find("risk.ood_sigma_scale"), std::string::npos);
+  EXPECT_NE(std::string(s.message()).find("<= 20 m"), std::string::npos) << s.message();
+  // Through the planner: an interaction-aware method validates the risk
+  // options before it opens the model file.
+  PlannerOptions o = small();
+  o.method = Method::kOurs;
+  o.prediction.model_path = "/nonexistent/garpm.safetensors";
+  o.risk.ood_sigma_scale = 0.5;
+  Planner planner(o);
+  EXPECT_EQ(planner.setup_status().code(), StatusCode::kInvalidOption);
+  EXPECT_NE(std::string(planner.setup_status().message()).find("risk.ood_sigma_scale"),
+            std::string::npos);
+  expect_braking_fallback(planner.plan(straight_scene()), straight_scene().ego, VehicleParams());
+}
+
 TEST(Options, NonFiniteEgoGivesInvalidInput) {
   Planner planner(small());
   ASSERT_TRUE(planner.setup_status().is_ok());

@@ -8,11 +8,11 @@ set_tests_properties(python_model PROPERTIES
                      ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python"
                      LABELS unit TIMEOUT 300)
 
-# The shipped model's ego conditioning (docs/model_card.md) on held-out episodes
-# that the aimppi program writes (python/tests/test_model_conditioning.py, about
-# 2.5 min of CPU with the settings of python/aimppi_model/fastenv.py, which the
-# CLIs give themselves; about 4.5 min without). python_model above also
-# discovers that file but skips it: it has no AIMPPI_EXE.
+# The shipped model scored against the simulator's counterfactual truth
+# (docs/model_card.md, "Scored against the replay") on held-out situations that
+# the aimppi program writes (python/tests/test_model_conditioning.py, about 2 min
+# of CPU with the settings of python/aimppi_model/fastenv.py, given here).
+# python_model above also discovers that file but skips it: it has no AIMPPI_EXE.
 if(TARGET aimppi_cli)
   set(_aimppi_cond_env PYTHONPATH=${PROJECT_SOURCE_DIR}/python AIMPPI_EXE=$<TARGET_FILE:aimppi_cli>
       OPENBLAS_NUM_THREADS=1 MALLOC_MMAP_THRESHOLD_=4294967296

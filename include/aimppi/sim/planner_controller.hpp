@@ -8,7 +8,10 @@
 // aware methods the agent whose predicted rollouts conflict most with the
 // plan (intent_agent: its id, -1 if none) with its p_yield and p_proceed, and
 // risk_max, the plan's largest per-step joint collision probability;
-// over_budget (0/1: the cycle ran past budget.cycle_ms); plus the planned
+// over_budget (0/1: the cycle ran past budget.cycle_ms); ood_agents (the
+// predicted agents outside the model's training ranges, 0 when the ranges
+// were not checked; docs/planner.md) and out_of_distribution (0/1: any
+// reason, also a scene-level one with no agent predicted); plus the planned
 // trajectory's rear-axle positions (plan_points() = horizon + 1).
 //
 // An optional *shadow* planner sees the same scenes but never drives; its

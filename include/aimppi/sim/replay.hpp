@@ -55,9 +55,12 @@ struct ReplayOutcome {
 
 // Replays `s` with the ego switched to the built-in `plan` (default options)
 // at s.step and agent `agent_id`'s cooperativeness set to `coop` from then on
-// (coop < 0: unchanged); the outcome is judged against `agent_id`.
+// (coop < 0: unchanged); the outcome is judged against `agent_id`. `run`
+// sets how the replay ends (its coop_overrides must be empty: the override
+// is added here); states before s.step are the original run's whatever it
+// says, since it changes only what follows a collision or the task.
 Status replay(const Situation& s, PolicyKind plan, std::int32_t agent_id, double coop,
-              ReplayOutcome* out, EpisodeLog* log = nullptr);
+              ReplayOutcome* out, EpisodeLog* log = nullptr, const RunOptions& run = RunOptions());
 
 // The agent whose c a replay of `s` under `plan` varies: the one the plan goes
 // in front of (or hits) with the true c (Metrics::contested_agent), else the
