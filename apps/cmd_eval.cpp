@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -81,6 +82,18 @@ std::string read_text(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// FNV-1a (64 bit) of a file's bytes, hex: tells two model files with the
+// same name apart (an identity check for resuming, not a security hash).
+std::string file_fingerprint(const fs::path& p) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : read_text(p)) {
+    h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 // Mean and maximum of one logged channel, and how many steps it was nonzero.
@@ -177,6 +190,7 @@ int eval(const Args& args) {
       {"precision",
        base.prediction.precision == Precision::kBf16 ? "bf16 where available" : "float32"},
       {"model", fs::path(base.prediction.model_path).filename().string()},
+      {"model_fnv1a64", file_fingerprint(base.prediction.model_path)},
       {"shadow", shadow},
       {"scenarios", nlohmann::json::object()}};
   // (The sweep's settings carry no "set", so folders made before it resume.)

@@ -8,7 +8,8 @@
 2. intent_<scenario>.png: the focus agent's predicted yield / proceed
    probabilities over time in a cooperative (c = 1) and a non-cooperative
    (c = 0) run of Ours, beside the unconditioned model (the baseline-1 shadow
-   planner that saw the same scenes).
+   planner that saw the same scenes); intent_times.json: when each first
+   gave the right answer (yield for c >= 0.5) probability 0.8.
 3. probing_<scenario>.png: the predictor's rollouts of the target agent under
    an assertive (probing) and a passive (non-probing) ego plan from the same
    logged state of Ours, with the predicted yield probability of each.
@@ -100,7 +101,16 @@ def snapshots(eval_dir, records, scenario, run, out):
     return out
 
 
-def intent_curves(eval_dir, records, scenario, runs, out):
+def time_to(t, p, level=0.8):
+    """First time at which p reaches `level` (None: never)."""
+    idx = np.nonzero(np.nan_to_num(np.asarray(p, float), nan=-1.0) >= level)[0]
+    return float(t[idx[0]]) if len(idx) else None
+
+
+def intent_curves(eval_dir, records, scenario, runs, out, times=None):
+    """`times`, a dict, receives per run the time the focus agent's right
+    answer (yield for c >= 0.5, proceed otherwise) first reached 0.8, from
+    the ego-conditioned and the unconditioned prediction."""
     panels = []
     for run in runs:
         p = log_path(eval_dir, records, scenario, "ours", run)
@@ -128,6 +138,15 @@ def intent_curves(eval_dir, records, scenario, runs, out):
         if met.get("task_done"):
             ax.axvline(met["task_time"], color="k", lw=0.8, ls=":", label="task done")
         coop = float(np.nanmean(ep.agent_coop)) if len(ep.agent_coop) else np.nan
+        right = "yield" if coop >= 0.5 else "proceed"
+        t_own = time_to(t, ep.report("p_" + right)[k])
+        t_shadow = time_to(t, ep.report("shadow_p_" + right)[k])
+        if times is not None:
+            times[str(run)] = {"coop": coop, "answer": right, "conditioned_s": t_own,
+                               "unconditioned_s": t_shadow}
+        for tt, ls in ((t_own, "-"), (t_shadow, "--")):
+            if tt is not None:
+                ax.axvline(tt, color="#555555", lw=0.8, ls=ls)
         ax.set_title("%s, run %d, c = %.2f (%s)" % (scenario, run, coop,
                                                      "cooperative" if coop >= 0.5 else
                                                      "non-cooperative"), fontsize=9)
@@ -254,18 +273,27 @@ def main(argv=None):
     records = read_records(args.eval_dir)
     write_csv(records, os.path.join(args.out_dir, "runs.csv"))
     written = []
+    intent_times = {}
     scenarios = sorted({r["scenario"] for r in records})
     for sc in scenarios:
         runs = sorted({r["run"] for r in records if r["scenario"] == sc})
         snap = args.snapshot_run if args.snapshot_run is not None else runs[-1]
         written.append(snapshots(args.eval_dir, records, sc, snap,
                                  os.path.join(args.out_dir, "snapshots_%s.png" % sc)))
+        intent_times[sc] = {}
         written.append(intent_curves(args.eval_dir, records, sc, [runs[0], runs[-1]],
-                                     os.path.join(args.out_dir, "intent_%s.png" % sc)))
+                                     os.path.join(args.out_dir, "intent_%s.png" % sc),
+                                     intent_times[sc]))
         if not args.no_model and sc != "adjacent-merge":
             written.append(probing_predictions(args.eval_dir, records, sc, runs[0], args.model,
                                                os.path.join(args.out_dir, "probing_%s.png" % sc)))
     written.append(rates_figure(args.eval_dir, os.path.join(args.out_dir, "rates.png")))
+    # The time to 0.8 confidence in the right answer (the vertical lines of
+    # the intent figures: solid conditioned, dashed unconditioned).
+    path = os.path.join(args.out_dir, "intent_times.json")
+    with open(path, "w") as f:
+        json.dump(intent_times, f, indent=1)
+    written.append(path)
     for w in written:
         if w:
             print(w)
