@@ -180,8 +180,8 @@ std::vector<nlohmann::json> resume_folder(const std::string& out_dir,
   const fs::path out(out_dir);
   const fs::path settings_file = out / "eval.json", records_file = out / "runs.jsonl";
   const std::string id = settings_id(settings);
-  RecordScan scan = scan_records(fs::exists(records_file) ? read_all(records_file) : "", id,
-                                 base_seed);
+  RecordScan scan =
+      scan_records(fs::exists(records_file) ? read_all(records_file) : "", id, base_seed);
   if (fs::exists(settings_file)) {
     const auto old = nlohmann::json::parse(read_all(settings_file), nullptr, false);
     if (old.is_discarded() || old != settings) {

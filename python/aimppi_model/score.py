@@ -33,7 +33,7 @@ import numpy as np
 import torch
 
 from . import data, fastenv, map_tokens, rollout
-from .evaluate import HIST, auc, history, project_s
+from .evaluate import HIST, _log, auc, history, project_s
 from .export import load_model
 
 TOKEN = 5  # 0.1 s steps per token
@@ -191,14 +191,6 @@ def score(model, set_dir, horizon=32, rollouts=16, top_k=16, temperature=1.0, se
         out[name] = summarise([r for r in rows if r["scenario"] == name])
     out["rows"] = rows
     return out
-
-
-def _log(name, i, n, t0):
-    if i % 20 == 0 or i == n:
-        sys.stderr.write("\r%s %d/%d %.0fs " % (name, i, n, time.time() - t0))
-        if i == n:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
 
 
 def main(argv=None):
