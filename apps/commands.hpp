@@ -18,6 +18,8 @@ int score_set(const Args& args);
 // `aimppi bench`: the planning-cycle benchmark.
 int bench(const Args& args);
 int eval(const Args& args);
+// `aimppi eval-compare`: rows of several eval folders side by side (ablations).
+int eval_compare(const Args& args);
 // `aimppi panel`: the scripted policy panel of the simulator.
 int panel(const Args& args);
 // `aimppi replay`: the counterfactual replay of one situation.

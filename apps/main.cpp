@@ -25,6 +25,8 @@ commands:
               --workload NAME   tracking (default)
   eval      the paper's evaluation: scenarios x methods x 20 runs, tables
               --out DIR         resumable output folder (aimppi eval --help)
+  eval-compare  rows of several eval folders side by side with paired tests
+              --rows NAME=DIR[:METHOD],...  (aimppi eval-compare --help)
   panel     the scripted policy panel: built-in policies over the drawn and
             sweep sets, rates, hidden/revealed classifier, counterfactual replay
               (aimppi panel --help)
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
     if (cmd == "gen-data") return gen_data(args);
     if (cmd == "bench") return bench(args);
     if (cmd == "eval") return eval(args);
+    if (cmd == "eval-compare") return eval_compare(args);
     if (cmd == "panel") return panel(args);
     if (cmd == "replay") return replay(args);
     if (cmd == "score-set") return score_set(args);

@@ -194,6 +194,26 @@ class EvalSmoke(unittest.TestCase):
         self.assertEqual(bad.returncode, 2)
         self.assertIn("--set", bad.stderr)
 
+    def test_6_compare(self):
+        # eval-compare: rows from eval folders, paired on the first row's
+        # seeds; a folder of another run set is refused by name.
+        drawn = os.path.join(WORK, "eval_smoke_drawn")
+        table = os.path.join(WORK, "eval_smoke_compare.md")
+        r = subprocess.run([EXE, "eval-compare", "--rows", "ref=%s,other=%s:b1" % (drawn, drawn),
+                            "--scenarios", "onramp-merge", "--out", table, "--json"],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        summary = json.loads(r.stdout)
+        self.assertEqual([row["name"] for row in summary["rows"]], ["ref", "other"])
+        self.assertEqual(summary["paired"]["onramp-merge"]["reference"], "ref")
+        self.assertIn("other", summary["paired"]["onramp-merge"]["methods"])
+        with open(table) as f:
+            self.assertIn("ref against each method", f.read())
+        bad = subprocess.run([EXE, "eval-compare", "--rows", "a=%s,b=%s" % (drawn, self.out)],
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(bad.returncode, 2)
+        self.assertIn("same seeds", bad.stderr)
+
     def test_4_figures(self):
         figs = os.path.join(WORK, "eval_smoke_figures")
         shutil.rmtree(figs, ignore_errors=True)
