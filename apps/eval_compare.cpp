@@ -1,7 +1,6 @@
 #include "eval_compare.hpp"
 
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -17,13 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 // Leaves of `j` as "a.b.c" -> value.
 void flatten(const json& j, const std::string& prefix, std::map<std::string, json>* out) {
@@ -45,31 +37,23 @@ void check_paired(const json& ref, const json& s, const std::string& dir) {
   }
 }
 
-std::string fixed(double v, int precision) {
-  std::ostringstream o;
-  o.setf(std::ios::fixed);
-  o.precision(precision);
-  o << v;
-  return o.str();
-}
-
 // "k/n [lo, hi]" of a rate with its Wilson interval in percent.
 std::string count_cell(const json& s, const char* count, const char* ci) {
   std::string cell =
       std::to_string(s[count].get<int>()) + "/" + std::to_string(s["runs"].get<int>());
   if (s[ci].is_array()) {
-    cell += " [" + fixed(100.0 * s[ci][0].get<double>(), 0) + ", " +
-            fixed(100.0 * s[ci][1].get<double>(), 0) + "]";
+    cell += " [" + format_fixed(100.0 * s[ci][0].get<double>(), 0) + ", " +
+            format_fixed(100.0 * s[ci][1].get<double>(), 0) + "]";
   }
   return cell;
 }
 
 std::string time_cell(const json& t) {
   if (t["mean"].is_null()) return "-";
-  std::string cell = fixed(t["mean"].get<double>(), 2);
+  std::string cell = format_fixed(t["mean"].get<double>(), 2);
   if (t["ci"].is_array()) {
-    cell +=
-        " [" + fixed(t["ci"][0].get<double>(), 2) + ", " + fixed(t["ci"][1].get<double>(), 2) + "]";
+    cell += " [" + format_fixed(t["ci"][0].get<double>(), 2) + ", " +
+            format_fixed(t["ci"][1].get<double>(), 2) + "]";
   }
   return cell;
 }
@@ -79,11 +63,12 @@ std::string time_cell(const json& t) {
 std::string test_cell(const json& t, bool wilcoxon) {
   if (wilcoxon) {
     if (t["median_difference"].is_null()) return "-";
-    return fixed(t["median_difference"].get<double>(), 2) + ", " +
-           fixed(t["p_holm"].get<double>(), 3);
+    return format_fixed(t["median_difference"].get<double>(), 2) + ", " +
+           format_fixed(t["p_holm"].get<double>(), 3);
   }
   return std::to_string(t["ref_only"].get<int>()) + " / " +
-         std::to_string(t["other_only"].get<int>()) + ", " + fixed(t["p_holm"].get<double>(), 3);
+         std::to_string(t["other_only"].get<int>()) + ", " +
+         format_fixed(t["p_holm"].get<double>(), 3);
 }
 
 // One line per scenario and row: the three rates and the time with their
@@ -142,13 +127,14 @@ EvalFolder read_eval_folder(const std::string& dir) {
   const fs::path records_file = fs::path(dir) / "runs.jsonl";
   if (!fs::exists(settings_file)) throw UsageError{"--rows: " + dir + " has no eval.json"};
   EvalFolder f;
-  f.settings = json::parse(read_file(settings_file), nullptr, false);
+  f.settings = json::parse(read_text_file(settings_file.string(), "rows"), nullptr, false);
   if (f.settings.is_discarded() || !f.settings.is_object() || !f.settings.contains("base_seed") ||
       !f.settings["base_seed"].is_number_unsigned()) {
     throw UsageError{"--rows: " + settings_file.string() +
                      " is not an evaluation's settings (no base_seed)"};
   }
-  const std::string text = fs::exists(records_file) ? read_file(records_file) : "";
+  const std::string text =
+      fs::exists(records_file) ? read_text_file(records_file.string(), "rows") : "";
   RecordScan scan =
       scan_records(text, settings_id(f.settings), f.settings["base_seed"].get<std::uint64_t>());
   f.records = std::move(scan.records);

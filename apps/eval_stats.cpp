@@ -130,9 +130,7 @@ void add_paired_tests(const std::vector<json>& records, const std::string& refer
   (*summary)["paired"] = paired;
 }
 
-namespace {
-
-std::string fixed(double v, int precision) {
+std::string format_fixed(double v, int precision) {
   std::ostringstream o;
   o.setf(std::ios::fixed);
   o.precision(precision);
@@ -140,8 +138,11 @@ std::string fixed(double v, int precision) {
   return o.str();
 }
 
+namespace {
+
 std::string p_cell(const json& t) {
-  return "p " + fixed(t["p"].get<double>(), 3) + ", Holm " + fixed(t["p_holm"].get<double>(), 3);
+  return "p " + format_fixed(t["p"].get<double>(), 3) + ", Holm " +
+         format_fixed(t["p_holm"].get<double>(), 3);
 }
 
 std::string mcnemar_cell(const json& t) {
@@ -151,7 +152,7 @@ std::string mcnemar_cell(const json& t) {
 
 std::string wilcoxon_cell(const json& t) {
   if (t["median_difference"].is_null()) return "- (no pairs)";
-  return fixed(t["median_difference"].get<double>(), 2) + " (" +
+  return format_fixed(t["median_difference"].get<double>(), 2) + " (" +
          std::to_string(t["pairs"].get<int>()) + "), " + p_cell(t);
 }
 

@@ -22,6 +22,9 @@ namespace aimppi::cli {
 void add_paired_tests(const std::vector<nlohmann::json>& records, const std::string& reference,
                       nlohmann::json* summary);
 
+// `v` with `precision` digits after the point (the tables' number format).
+std::string format_fixed(double v, int precision);
+
 // Markdown: per scenario, the paired tests of the reference against each
 // other method (empty when the summary has none).
 std::string format_paired_tables(const nlohmann::json& summary);

@@ -36,6 +36,7 @@ target_include_directories(test_eval_stats PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 
 # `aimppi eval-compare`'s rows and paired tests, from the program's source.
 aimppi_test(test_eval_compare SOURCES test_eval_compare.cpp ${PROJECT_SOURCE_DIR}/apps/eval_compare.cpp
+  ${PROJECT_SOURCE_DIR}/apps/cli.cpp
   ${PROJECT_SOURCE_DIR}/apps/eval_records.cpp ${PROJECT_SOURCE_DIR}/apps/eval_stats.cpp
   ${PROJECT_SOURCE_DIR}/apps/eval_tables.cpp LIBS aimppi_sim nlohmann_json::nlohmann_json)
 target_include_directories(test_eval_compare PRIVATE ${PROJECT_SOURCE_DIR}/apps)

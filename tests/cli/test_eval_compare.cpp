@@ -105,7 +105,8 @@ TEST(EvalCompare, RowsAreRenamedAndPairedAgainstTheFirst) {
   EXPECT_EQ(s["rows"][1]["settings_differences"][0].get<std::string>(), "rollouts: 8 (ref 16)");
   const std::string md = format_compare(s);
   EXPECT_NE(md.find("| B8 |"), std::string::npos);
-  // The ablation line: 6 of 10 collided, McNemar 0 / 6 against the reference (p 1/32, Holm over two rows 1/16).
+  // The ablation line: 6 of 10 collided, McNemar 0 / 6 against the reference (p 1/32, Holm over two
+  // rows 1/16).
   EXPECT_NE(md.find("| left-turn | B8 | 4/10 ["), std::string::npos) << md;
   EXPECT_NE(md.find("| 6/10 ["), std::string::npos) << md;
   EXPECT_NE(md.find("| 0 / 6, 0.06"), std::string::npos) << md;
