@@ -120,5 +120,45 @@ TEST(Threads, DistinctPlannersOnDistinctThreadsAreIndependent) {
   }
 }
 
+// A planner made on one thread after another thread's planner has ended,
+// with no synchronisation between the two threads (a relaxed flag, which
+// orders nothing for ThreadSanitizer). TBB's own allocator hands the ended
+// planner's arena and graph memory to the new one; under the tsan preset
+// this checks that only TBB's constructors meet that reuse (tests/tsan.supp)
+// and that the new planner plans as one made alone.
+TEST(Threads, PlannerMadeAfterAnotherThreadsPlannerEnded) {
+  const PlannerOptions o = options(Method::kOurs);
+  std::vector<Control> alone;
+  {
+    Planner planner(o);
+    testing::Road road;
+    for (int k = 0; k < 2; ++k) alone = planner.plan(road.scene).controls;
+  }
+  std::atomic<bool> first_ended{false};
+  std::vector<Control> got[2];
+  auto run = [&](int t) {
+    Planner planner(o);
+    testing::Road road;
+    for (int k = 0; k < 2; ++k) got[t] = planner.plan(road.scene).controls;
+  };
+  std::thread second([&] {
+    while (!first_ended.load(std::memory_order_relaxed)) std::this_thread::yield();
+    run(1);
+  });
+  std::thread first([&] {
+    run(0);
+    first_ended.store(true, std::memory_order_relaxed);
+  });
+  first.join();
+  second.join();
+  for (const auto& g : got) {
+    ASSERT_EQ(g.size(), alone.size());
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      EXPECT_EQ(g[i].accel, alone[i].accel);
+      EXPECT_EQ(g[i].steering_rate, alone[i].steering_rate);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace aimppi
