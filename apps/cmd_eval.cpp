@@ -60,7 +60,7 @@ against each method (McNemar, Wilcoxon, Holm; docs/evaluation.md).
   --no-shadow        do not run the unconditioned (b1) shadow beside ours
   --samples M --clusters C --rollouts B --model FILE --budget-ms X --risk-exact
   --fp32 --w-soft W --w-hard W --risk-threshold P --sigma S --ood-sigma-scale S
-  --no-range-check --risk-mc
+  --no-range-check --no-ood-worst-case --ood-stop-fraction F --risk-mc
                      planner settings (defaults as `aimppi run`); --threads
                      sets the planner threads per episode (default 1)
   --json             print summary.json instead of the tables
@@ -195,13 +195,20 @@ int eval(const Args& args) {
       {"scenarios", nlohmann::json::object()}};
   // (The sweep's settings carry no "set", so folders made before it resume.)
   if (drawn) settings["set"] = "drawn";
-  // Likewise the training-range options, listed when they differ from the
-  // defaults (folders made before the check existed resume).
+  // Likewise the training-range options, listed unless they are those of
+  // the folders made before the worst case and the stop samples existed
+  // (check on, sigma x3, neither), so that those folders resume only under
+  // their own options.
   const PlannerOptions defaults;
+  const bool response = base.risk.ood_worst_case || base.mppi.ood_stop_fraction > 0.0;
   if (base.prediction.check_ranges != defaults.prediction.check_ranges ||
-      base.risk.ood_sigma_scale != defaults.risk.ood_sigma_scale) {
+      base.risk.ood_sigma_scale != defaults.risk.ood_sigma_scale || response) {
     settings["ood"] = {{"check_ranges", base.prediction.check_ranges},
                        {"sigma_scale", base.risk.ood_sigma_scale}};
+    if (response) {
+      settings["ood"]["worst_case"] = base.risk.ood_worst_case;
+      settings["ood"]["stop_fraction"] = base.mppi.ood_stop_fraction;
+    }
   }
   // And the risk estimator, listed when not the analytic default.
   if (base.risk.estimator == RiskEstimator::kMonteCarlo) {

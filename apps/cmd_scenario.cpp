@@ -58,6 +58,12 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
                     mixture spread factor of the agents outside the model's
                     training ranges (default 3; docs/planner.md)
   --no-range-check  do not check scenes against the model's training ranges
+  --no-ood-worst-case
+                    do not score the flagged agents on their constant-velocity
+                    paths as well (default: scored; docs/planner.md)
+  --ood-stop-fraction F
+                    samples drawn around a stop when agents are flagged
+                    (default 0.125; 0 = never; docs/planner.md)
   --json            one JSON object on standard output
 )";
 

@@ -61,9 +61,10 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    const Args args = Args::parse(argc, argv, 2,
-                                  {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact",
-                                   "bf16", "fp32", "no-range-check", "risk-mc"});
+    const Args args =
+        Args::parse(argc, argv, 2,
+                    {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact", "bf16", "fp32",
+                     "no-range-check", "no-ood-worst-case", "risk-mc"});
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");
       return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);

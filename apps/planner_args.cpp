@@ -8,10 +8,24 @@ namespace aimppi::cli {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
-  static const std::vector<std::string> names = {
-      "method",    "model",           "samples",        "clusters", "rollouts", "threads",
-      "budget-ms", "risk-exact",      "fp32",           "w-soft",   "w-hard",   "risk-threshold",
-      "sigma",     "ood-sigma-scale", "no-range-check", "risk-mc"};
+  static const std::vector<std::string> names = {"method",
+                                                 "model",
+                                                 "samples",
+                                                 "clusters",
+                                                 "rollouts",
+                                                 "threads",
+                                                 "budget-ms",
+                                                 "risk-exact",
+                                                 "fp32",
+                                                 "w-soft",
+                                                 "w-hard",
+                                                 "risk-threshold",
+                                                 "sigma",
+                                                 "ood-sigma-scale",
+                                                 "no-range-check",
+                                                 "no-ood-worst-case",
+                                                 "ood-stop-fraction",
+                                                 "risk-mc"};
   return names;
 }
 
@@ -56,6 +70,9 @@ PlannerOptions planner_options(const Args& args, const std::string& default_meth
   opt.risk.ood_sigma_scale =
       args.get_double("ood-sigma-scale", opt.risk.ood_sigma_scale, 1.0, 20.0);
   if (args.flag("no-range-check")) opt.prediction.check_ranges = false;
+  if (args.flag("no-ood-worst-case")) opt.risk.ood_worst_case = false;
+  opt.mppi.ood_stop_fraction =
+      args.get_double("ood-stop-fraction", opt.mppi.ood_stop_fraction, 0.0, 0.5);
   // float32 predictor products even where bf16 ones would run.
   if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
   return opt;

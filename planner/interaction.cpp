@@ -1,30 +1,15 @@
 #include "planner/interaction.hpp"
 
-#include <Random123/philox.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "planner/ood.hpp"
+#include "planner/interaction_impl.hpp"
 #include "planner/scene_checks.hpp"
 
 namespace aimppi::detail {
 
 namespace {
-
-constexpr int kHistoryTokens = 2;    // 1 s of history at the token level
-constexpr int kHistorySamples = 11;  // poses at -1.0, -0.9, ..., 0 s
-constexpr int kStepsPerToken = 5;
-// Disk-probability table resolution (entries per sigma): linear
-// interpolation errs by < 3e-7 (kernels.hpp, build_disk_table).
-constexpr int kDiskTablePerSigma = 512;
-// Agents a scene may hold (buffers of the selection are sized for it).
-constexpr int kMaxSceneAgents = 4096;
-
-bool uses_clusters(Method m) {
-  return m == Method::kOurs || m == Method::kUnimodal || m == Method::kPassive;
-}
 
 // Box centre of the ego from its rear-axle state.
 engine::Pose ego_box(const EgoState& s, double offset, const Point2& origin) {
@@ -34,77 +19,6 @@ engine::Pose ego_box(const EgoState& s, double offset, const Point2& origin) {
 }
 
 }  // namespace
-
-struct InteractionStage::Impl {
-  PlannerOptions opt;
-  Method method = Method::kOurs;
-  const engine::Model* model = nullptr;
-  const kernels::KernelTable* kernels = nullptr;
-  std::unique_ptr<engine::Vocabulary> vocab;
-  std::unique_ptr<engine::Sampler> sampler;
-  Status sampler_status;
-  Status shared_status;  // of encode()
-  KMeans kmeans;
-  kernels::RiskGeometry geometry;
-  std::vector<float> disk_table;  // see RiskOptions::tabulated
-  // Outside the training ranges (planner/ood.hpp): reasons per agent
-  // [max_agents + 1] (0 = ego), the cycle's summary, the widened geometry.
-  RangeCheck range_check;
-  std::vector<std::uint32_t> agent_ood;
-  RangeFlags ood;
-  kernels::RiskGeometry ood_geometry;
-  std::vector<float> ood_disk_table;
-
-  int samples = 0, steps = 0, stride = 0, tokens = 0;
-  int groups = 0, units = 0, rollouts = 0, max_agents = 0;
-  int active = 0;  // groups predicted this cycle
-  int agents = 0;  // agents of the cycle, ego included
-  double center_offset = 0.0;
-
-  // Scene encoding.
-  std::vector<int> agent_index;                    // scene agent of predictor agent a >= 1
-  std::vector<std::int32_t> agent_id;              // [max_agents + 1]
-  std::vector<std::pair<double, int>> candidates;  // (distance, scene index)
-  std::vector<std::int32_t> ids;                   // scratch of the unique-id check
-  int overlapping = 0;                             // agents whose box overlaps the ego's now
-  std::vector<engine::Pose> trajectory;            // [11] scratch
-  std::vector<std::uint8_t> trajectory_valid;      // [11]
-  std::vector<int> token_scratch;
-  std::vector<engine::Pose> recon_scratch;
-  std::vector<std::uint8_t> valid_scratch;
-  std::vector<std::int32_t> history_tokens;  // [2, A]
-  std::vector<engine::Pose> history_poses;   // [2, A]
-  std::vector<std::uint8_t> history_valid;   // [2, A]
-  std::vector<engine::MapSegment> all_segments, segments;
-  std::vector<std::pair<float, int>> segment_order;
-  int segment_count = 0;
-  std::vector<engine::Pose> ego_plan;  // [groups, tokens]
-  std::uint64_t cycle = 0;
-
-  // Risk units: samples order[unit_begin[u] .. unit_end[u]) read group unit_grp[u].
-  std::vector<int> identity, unit_begin, unit_end, unit_grp;
-  const int* order = nullptr;
-
-  // Per-unit scratch (units run concurrently).
-  struct Scratch {
-    AlignedVector<float> ex, ey, ec, es, p, survival, cost;  // [samples]
-    AlignedVector<float> mx, my, mc, ms, mw, running;        // [rollouts]
-    AlignedVector<float> weights;                            // [agents, tokens, rollouts]
-    double evaluations = 0.0;  // (sample, step, agent, component) risk terms of the last cycle
-  };
-  std::vector<Scratch> scratch;
-  Scratch diag;  // for diagnose()
-
-  const kernels::RiskGeometry& geometry_of(int a) const {
-    return agent_ood[a] != 0 ? ood_geometry : geometry;
-  }
-  void weights_for_group(int g, Scratch& s) const;
-  void gather_ego(const SampleView& v, int unit, int k, Scratch& s) const;
-  void mixture_at(int g, int a, int k, const Scratch& s, Scratch& m) const;
-  void monte_carlo(int g, int a, int k, int n, Scratch& s, std::uint32_t unit) const;
-  Status select_agents(const Scene& scene, const Point2& origin);
-  Status encode_map(const Scene& scene, const Point2& origin);
-};
 
 InteractionStage::InteractionStage() : impl_(std::make_unique<Impl>()) {}
 InteractionStage::~InteractionStage() = default;
@@ -117,6 +31,9 @@ int InteractionStage::units() const {
 }
 int InteractionStage::active_groups() const {
   return impl_->active;
+}
+int InteractionStage::flagged_agents() const {
+  return impl_->ood.agents;
 }
 int InteractionStage::unit_group(int u) const {
   return impl_->unit_grp[u];
@@ -185,6 +102,7 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   m.agent_index.assign(a_cap, -1);
   m.agent_id.assign(a_cap, 0);
   m.agent_ood.assign(a_cap, 0);
+  m.worst_case.setup(a_cap);
   m.range_check.setup(model.training_ranges(), p.check_ranges);
   m.candidates.reserve(kMaxSceneAgents);
   m.ids.reserve(kMaxSceneAgents);
@@ -394,6 +312,7 @@ Status InteractionStage::prepare(const Scene& scene, const Point2& origin) {
   if (Status s = m.select_agents(scene, origin); !s) return s;
   // Predictor agent a >= 1 is scene agent agent_index[a].
   m.ood = m.range_check.check(scene, &m.agent_index[1], m.agents - 1, &m.agent_ood[1]);
+  if (m.ood.agents > 0) m.worst_case.set(scene, &m.agent_index[1], m.agents - 1, origin);
   ++m.cycle;
   m.shared_status = Status(StatusCode::kInternal, "interaction: encode() did not run this cycle");
   return Status::ok();
@@ -478,247 +397,6 @@ void InteractionStage::predict(int group) {
   if (group >= m.active || !m.sampler_status) return;
   const Status s = m.sampler->run_group(group);
   (void)s;  // errors are reported by prepare(); run_group only repeats them
-}
-
-void mixture_weights(const float* log_lik, int tokens, int rollouts, bool frozen, float* running,
-                     float* weights) {
-  std::fill(running, running + rollouts, 0.0f);
-  for (int t = 0; t < tokens; ++t) {
-    float* w = weights + static_cast<std::size_t>(t) * rollouts;
-    if (frozen && t > 0) {
-      std::copy_n(w - rollouts, rollouts, w);
-      continue;
-    }
-    float top = -std::numeric_limits<float>::infinity();
-    for (int b = 0; b < rollouts; ++b) {
-      running[b] += log_lik[static_cast<std::size_t>(t) * rollouts + b];
-      top = std::max(top, running[b]);
-    }
-    float sum = 0.0f;
-    for (int b = 0; b < rollouts; ++b) {
-      w[b] = std::isfinite(top) ? std::exp(running[b] - top) : 1.0f;
-      sum += w[b];
-    }
-    for (int b = 0; b < rollouts; ++b) w[b] /= sum;
-  }
-}
-
-// Mixture weights of every agent of group g into s.weights [agents, tokens, rollouts].
-void InteractionStage::Impl::weights_for_group(int g, Scratch& s) const {
-  const auto& out = sampler->output();
-  for (int a = 1; a < agents; ++a) {
-    mixture_weights(&out.log_lik[out.token_index(g, a, 0, 0)], tokens, rollouts,
-                    method == Method::kPassive, s.running.data(),
-                    &s.weights[static_cast<std::size_t>(a) * tokens * rollouts]);
-  }
-}
-
-void InteractionStage::Impl::gather_ego(const SampleView& v, int unit, int k, Scratch& s) const {
-  const int b = unit_begin[unit], e = unit_end[unit];
-  const std::size_t row = static_cast<std::size_t>(k) * v.stride;
-  for (int j = b; j < e; ++j) {
-    const int i = order[j];
-    s.ex[j - b] = v.x[row + i];
-    s.ey[j - b] = v.y[row + i];
-    s.ec[j - b] = std::cos(v.heading[row + i]);
-    s.es[j - b] = std::sin(v.heading[row + i]);
-  }
-}
-
-// The mixture of agent a at 0.1 s step k (1-based) of group g into m.
-void InteractionStage::Impl::mixture_at(int g, int a, int k, const Scratch& s, Scratch& m) const {
-  const auto& out = sampler->output();
-  const std::size_t at = out.pose_index(g, a, k - 1, 0);
-  const float* w =
-      &s.weights[(static_cast<std::size_t>(a) * tokens + (k - 1) / kStepsPerToken) * rollouts];
-  for (int b = 0; b < rollouts; ++b) {
-    m.mx[b] = out.x[at + b];
-    m.my[b] = out.y[at + b];
-    m.mc[b] = std::cos(out.heading[at + b]);
-    m.ms[b] = std::sin(out.heading[at + b]);
-    m.mw[b] = w[b];
-  }
-}
-
-// Monte Carlo alternative: draws of the agent's position from its mixture
-// (Philox, keyed by cycle, unit, agent and step), each tested against the
-// exact union of pair disks of every sample.
-void InteractionStage::Impl::monte_carlo(int g, int a, int k, int n, Scratch& s,
-                                         std::uint32_t unit) const {
-  using Philox = r123::Philox4x32;
-  const int draws = opt.risk.mc_draws;
-  const kernels::RiskGeometry& geo = geometry_of(a);  // the agent's sigma
-  const float r = geo.ego_radius + geo.agent_radius, r2 = r * r;
-  for (int i = 0; i < n; ++i) s.p[i] = 0.0f;
-  Philox::key_type key = {
-      {static_cast<std::uint32_t>(opt.mppi.seed), static_cast<std::uint32_t>(opt.mppi.seed >> 32)}};
-  for (int d = 0; d < draws; ++d) {
-    Philox::ctr_type ctr = {{static_cast<std::uint32_t>(d),
-                             static_cast<std::uint32_t>((unit << 16) ^ (a << 8) ^ k),
-                             static_cast<std::uint32_t>(cycle), 0x6d63u}};
-    const auto bits = Philox()(ctr, key);
-    const float u0 = static_cast<float>(bits[0] >> 8) * 0x1p-24f;
-    int b = 0;
-    float acc = s.mw[0];
-    while (b + 1 < rollouts && u0 >= acc) acc += s.mw[++b];
-    const float u1 = (static_cast<float>(bits[1] >> 8) + 1.0f) * 0x1p-24f;
-    const float u2 = static_cast<float>(bits[2] >> 8) * 0x1p-24f;
-    const float rad = static_cast<float>(geo.sigma) * std::sqrt(-2.0f * std::log(u1));
-    const float px = s.mx[b] + rad * std::cos(6.2831853f * u2);
-    const float py = s.my[b] + rad * std::sin(6.2831853f * u2);
-    for (int i = 0; i < n; ++i) {
-      bool hit = false;
-      for (int c = 0; c < geo.agent_circles && !hit; ++c) {
-        const float ax = px + geo.agent_offsets[c] * s.mc[b];
-        const float ay = py + geo.agent_offsets[c] * s.ms[b];
-        for (int e = 0; e < geo.ego_circles && !hit; ++e) {
-          const float dx = ax - (s.ex[i] + geo.ego_offsets[e] * s.ec[i]);
-          const float dy = ay - (s.ey[i] + geo.ego_offsets[e] * s.es[i]);
-          hit = dx * dx + dy * dy <= r2;
-        }
-      }
-      s.p[i] += hit ? 1.0f : 0.0f;
-    }
-  }
-  const float inv = 1.0f / static_cast<float>(draws);
-  for (int i = 0; i < n; ++i) {
-    s.p[i] *= inv;
-    s.survival[i] *= 1.0f - s.p[i];
-  }
-}
-
-void InteractionStage::risk(int unit, const SampleView& v, float* risk_cost) {
-  Impl& m = *impl_;
-  const int g = m.unit_grp[unit];
-  if (g < 0 || g >= m.active || !m.sampler_status) return;
-  Impl::Scratch& s = m.scratch[unit];
-  const int n = m.unit_end[unit] - m.unit_begin[unit];
-  if (n <= 0) return;
-  m.weights_for_group(g, s);
-  const float w_soft = static_cast<float>(m.opt.risk.w_soft);
-  const float w_hard = static_cast<float>(m.opt.risk.w_hard);
-  const float delta = static_cast<float>(m.opt.risk.threshold);
-  const bool mc = m.opt.risk.estimator == RiskEstimator::kMonteCarlo;
-  const auto& sim = m.sampler->output().simulated;
-  for (int i = 0; i < n; ++i) s.cost[i] = 0.0f;
-  for (int k = 1; k <= m.steps; ++k) {
-    m.gather_ego(v, unit, k, s);
-    for (int i = 0; i < n; ++i) s.survival[i] = 1.0f;
-    for (int a = 1; a < m.agents; ++a) {
-      if (!sim[a]) continue;
-      m.mixture_at(g, a, k, s, s);
-      if (mc) {
-        m.monte_carlo(g, a, k, n, s, static_cast<std::uint32_t>(unit));
-      } else {
-        m.kernels->mixture_risk(m.geometry_of(a), s.ex.data(), s.ey.data(), s.ec.data(),
-                                s.es.data(), n, s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(),
-                                s.mw.data(), m.rollouts, s.p.data(), s.survival.data());
-      }
-      s.evaluations += static_cast<double>(n) * m.rollouts;
-    }
-    for (int i = 0; i < n; ++i) {
-      const float p = 1.0f - s.survival[i];
-      s.cost[i] += w_soft * p + (p > delta ? w_hard : 0.0f);
-    }
-  }
-  for (int j = 0; j < n; ++j) risk_cost[m.order[m.unit_begin[unit] + j]] += s.cost[j];
-}
-
-void InteractionStage::diagnose(const float* px, const float* py, const float* ph,
-                                const float* weights, int samples, Diagnostics& d) {
-  Impl& m = *impl_;
-  d.overlapping_agents = m.overlapping;
-  report_ranges(m.range_check, m.ood, d);
-  d.clusters = m.active;
-  std::fill(d.cluster_sizes.begin(), d.cluster_sizes.end(), 0);
-  if (uses_clusters(m.method)) {
-    const int n = std::min(m.active, static_cast<int>(d.cluster_sizes.size()));
-    for (int g = 0; g < n; ++g) d.cluster_sizes[g] = m.kmeans.size(g);
-  } else if (!d.cluster_sizes.empty()) {
-    d.cluster_sizes[0] = samples;  // one group shared by every sample
-  }
-  d.counted_flops = m.sampler->counted_flops();
-  // Risk terms: per (sample, step, agent, component) the circle-pair
-  // distances (5 FLOP each: 2 sub, 1 mul, 1 fma, 1 min), the square root
-  // and scaling (2), the probability (table: floor, 2 loads, lerp = 4;
-  // quadrature: 20 nodes of ~80 FLOP) and the weighted sum (2).
-  const double per_term = 5.0 * m.geometry.ego_circles * m.geometry.agent_circles + 8.0 +
-                          (m.geometry.table != nullptr ? 0.0 : 1600.0);
-  double terms = 0.0;
-  for (const auto& sc : m.scratch) terms += sc.evaluations;
-  d.counted_risk_flops = m.opt.risk.estimator == RiskEstimator::kAnalytic ? terms * per_term : 0.0;
-  d.intent_count = 0;
-  std::fill(d.collision_profile.begin(), d.collision_profile.end(), 0.0);
-  if (!m.sampler_status) return;
-  // The group carrying the most importance weight.
-  int best = 0;
-  if (uses_clusters(m.method)) {
-    double best_mass = -1.0;
-    for (int g = 0; g < m.active; ++g) {
-      double mass = 0.0;
-      for (int j = m.kmeans.begin(g); j < m.kmeans.end(g); ++j) mass += weights[m.order[j]];
-      if (mass > best_mass) {
-        best_mass = mass;
-        best = g;
-      }
-    }
-  }
-  Impl::Scratch& s = m.diag;
-  m.weights_for_group(best, s);
-  const auto& out = m.sampler->output();
-  // Collision profile of the plan itself.
-  for (int k = 1; k <= m.steps; ++k) {
-    s.ex[0] = px[k];
-    s.ey[0] = py[k];
-    s.ec[0] = std::cos(ph[k]);
-    s.es[0] = std::sin(ph[k]);
-    s.survival[0] = 1.0f;
-    for (int a = 1; a < m.agents; ++a) {
-      if (!out.simulated[a]) continue;
-      m.mixture_at(best, a, k, s, s);
-      m.kernels->mixture_risk(m.geometry_of(a), s.ex.data(), s.ey.data(), s.ec.data(), s.es.data(),
-                              1, s.mx.data(), s.my.data(), s.mc.data(), s.ms.data(), s.mw.data(),
-                              m.rollouts, s.p.data(), s.survival.data());
-    }
-    d.collision_profile[k - 1] = 1.0 - s.survival[0];
-  }
-  // Intents: in each rollout, the nearest approach between the plan's and
-  // the agent's paths (any two times); within reach, the one that gets
-  // there first passes first.
-  const float reach = m.geometry.ego_radius + m.geometry.agent_radius;
-  const float off = static_cast<float>(m.center_offset);
-  for (int a = 1; a < m.agents; ++a) {
-    AgentIntent in;
-    in.id = m.agent_id[a];
-    in.ood = m.agent_ood[a];
-    const float* w_final =
-        &s.weights[(static_cast<std::size_t>(a) * m.tokens + (m.tokens - 1)) * m.rollouts];
-    for (int b = 0; b < m.rollouts; ++b) {
-      float best_d2 = std::numeric_limits<float>::infinity();
-      int ke = 0, ka = 0;
-      for (int i = 0; i <= m.steps; ++i) {
-        const float ex = px[i] + off * std::cos(ph[i]), ey = py[i] + off * std::sin(ph[i]);
-        for (int j = 0; j < 5 * m.tokens; ++j) {
-          const std::size_t at = out.pose_index(best, a, j, b);
-          const float dx = out.x[at] - ex, dy = out.y[at] - ey;
-          const float d2 = dx * dx + dy * dy;
-          if (d2 < best_d2) {
-            best_d2 = d2;
-            ke = i;
-            ka = j + 1;
-          }
-        }
-      }
-      if (best_d2 > reach * reach) {
-        in.p_no_conflict += w_final[b];
-      } else if (ke <= ka) {
-        in.p_yield += w_final[b];
-      } else {
-        in.p_proceed += w_final[b];
-      }
-    }
-    d.intents[d.intent_count++] = in;
-  }
 }
 
 }  // namespace aimppi::detail

@@ -74,9 +74,10 @@ class InteractionStage {
   // active_clusters <= the configured clusters (the time budget may lower it).
   Status cluster(const SampleView& samples, int active_clusters);
 
-  int groups() const;         // sampler groups (configured)
-  int units() const;          // risk units (configured clusters)
-  int active_groups() const;  // groups predicted this cycle
+  int groups() const;          // sampler groups (configured)
+  int units() const;           // risk units (configured clusters)
+  int active_groups() const;   // groups predicted this cycle
+  int flagged_agents() const;  // predicted agents outside the training ranges (after prepare)
   // The predictor group whose rollouts risk unit u reads (-1: none).
   int unit_group(int unit) const;
   void predict(int group);

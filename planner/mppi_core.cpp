@@ -26,6 +26,8 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
 
   nominal_accel_.assign(steps_, 0.0f);
   nominal_steer_.assign(steps_, 0.0f);
+  stop_accel_.assign(steps_, 0.0f);
+  stop_first_ = samples_;
   const std::size_t ctrl = static_cast<std::size_t>(steps_) * stride_;
   const std::size_t state = static_cast<std::size_t>(steps_ + 1) * stride_;
   accel_.assign(ctrl, 0.0f);
@@ -86,11 +88,28 @@ Status MppiCore::prepare(const Scene& scene) {
   init_[4] = static_cast<float>(
       std::clamp(ego_.steering, -opt_.vehicle.max_steering, opt_.vehicle.max_steering));
   target_speed_ = static_cast<float>(std::min(scene.route.target_speed, opt_.vehicle.max_speed));
+  stop_first_ = samples_;
   if (interaction_ != nullptr) {
     std::fill(risk_.begin(), risk_.end(), 0.0f);
-    return interaction_->prepare(scene, {ego_.x, ego_.y});
+    if (Status s = interaction_->prepare(scene, {ego_.x, ego_.y}); !s) return s;
+    if (interaction_->flagged_agents() > 0) prepare_stop();
   }
   return Status::ok();
+}
+
+void MppiCore::prepare_stop() {
+  const int n = static_cast<int>(opt_.mppi.ood_stop_fraction * samples_);
+  if (n <= 0) return;
+  // Braking at the fallback's deceleration to standstill, then holding.
+  const double decel = std::min(opt_.fallback.decel, opt_.vehicle.max_decel);
+  const double dt = opt_.mppi.dt;
+  double v = init_[3];
+  for (int t = 0; t < steps_; ++t) {
+    const double a = -std::min(decel, v / dt);
+    stop_accel_[t] = static_cast<float>(a);
+    v = std::max(0.0, v + a * dt);
+  }
+  stop_first_ = samples_ - n;
 }
 
 SampleView MppiCore::view() const {
@@ -144,8 +163,14 @@ void MppiCore::run_chunk(int c) {
     k.gaussian_noise(opt_.mppi.seed, cycle_, static_cast<std::uint32_t>(t),
                      static_cast<std::uint32_t>(first), n, a, r, nullptr, nullptr);
     const float na = nominal_accel_[t], nr = nominal_steer_[t];
-    for (int i = 0; i < n; ++i) {
+    const int stop_from = std::clamp(stop_first_ - first, 0, n);
+    for (int i = 0; i < stop_from; ++i) {
       a[i] = na + sa * a[i];
+      r[i] = nr + sr * r[i];
+    }
+    const float ba = stop_accel_[t];
+    for (int i = stop_from; i < n; ++i) {
+      a[i] = ba + sa * a[i];
       r[i] = nr + sr * r[i];
     }
     if (first == 0 && opt_.mppi.include_nominal_sample) {

@@ -80,6 +80,7 @@ class MppiCore {
   }
   kernels::TrackingParams tracking_params() const;
   kernels::WeightsSummary compute_weights();
+  void prepare_stop();  // the stop samples of a cycle with flagged agents
   SampleView view() const;
 
   PlannerOptions opt_;
@@ -89,6 +90,10 @@ class MppiCore {
 
   // Warm start (nominal control sequence) and last applied control.
   AlignedVector<float> nominal_accel_, nominal_steer_;
+  // The stop some samples are drawn around (MppiOptions::ood_stop_fraction):
+  // samples [stop_first_, samples_) this cycle, none when stop_first_ = samples_.
+  AlignedVector<float> stop_accel_;
+  int stop_first_ = 0;
   float prev_accel_ = 0.0f, prev_steer_ = 0.0f;
   std::uint64_t cycle_ = 0;
   double temperature_ = 1.0;  // beta used by the last update

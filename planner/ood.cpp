@@ -84,4 +84,35 @@ kernels::RiskGeometry widened_geometry(const kernels::RiskGeometry& base, double
   return g;
 }
 
+void ConstantVelocity::setup(int capacity) {
+  const auto n = static_cast<std::size_t>(capacity);
+  x_.assign(n, 0.0);
+  y_.assign(n, 0.0);
+  vx_.assign(n, 0.0);
+  vy_.assign(n, 0.0);
+  c_.assign(n, 1.0f);
+  s_.assign(n, 0.0f);
+}
+
+void ConstantVelocity::set(const Scene& scene, const int* scene_index, int count,
+                           const Point2& origin) {
+  for (int a = 1; a <= count && a < static_cast<int>(x_.size()); ++a) {
+    const AgentPose& p = scene.agents[static_cast<std::size_t>(scene_index[a - 1])].history.back();
+    const double c = std::cos(p.heading), s = std::sin(p.heading);
+    x_[a] = p.x - origin.x;
+    y_[a] = p.y - origin.y;
+    vx_[a] = p.speed * c;
+    vy_[a] = p.speed * s;
+    c_[a] = static_cast<float>(c);
+    s_[a] = static_cast<float>(s);
+  }
+}
+
+void ConstantVelocity::pose_at(int a, double t, float* x, float* y, float* c, float* s) const {
+  *x = static_cast<float>(x_[a] + vx_[a] * t);
+  *y = static_cast<float>(y_[a] + vy_[a] * t);
+  *c = c_[a];
+  *s = s_[a];
+}
+
 }  // namespace aimppi::detail

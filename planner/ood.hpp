@@ -59,4 +59,29 @@ void tabulate_disk(kernels::RiskGeometry& g, int per_sigma, std::vector<float>& 
 kernels::RiskGeometry widened_geometry(const kernels::RiskGeometry& base, double scale,
                                        int per_sigma, std::vector<float>& table);
 
+// The worst case of an agent outside the ranges (RiskOptions::
+// ood_worst_case): it keeps its current speed and heading - it neither
+// yields nor brakes, whatever the predictor says of it. The rollouts cannot
+// be trusted there in their means, not only in their spread: beyond the
+// speeds of the training data they lag behind the agent. Its pose at time
+// t is scored as one more, independent collision term of the agent beside
+// its predicted mixture, so a flagged agent costs at least what its
+// constant-velocity path costs.
+//
+// Sized at setup (no allocation per cycle). set() and pose_at() are for one
+// thread at a time; pose_at() is const (concurrent readers are fine).
+class ConstantVelocity {
+ public:
+  void setup(int capacity);  // predicted agents + 1 (index 0, the ego, unused)
+  // Current box-centre poses and velocities, relative to origin, of the
+  // `count` predicted agents a = 1..count (scene agents scene_index[a - 1]).
+  void set(const Scene& scene, const int* scene_index, int count, const Point2& origin);
+  // Pose of agent a after t seconds: position and heading as cos / sin.
+  void pose_at(int a, double t, float* x, float* y, float* c, float* s) const;
+
+ private:
+  std::vector<double> x_, y_, vx_, vy_;
+  std::vector<float> c_, s_;
+};
+
 }  // namespace aimppi::detail

@@ -17,6 +17,7 @@ Status MppiOptions::validate() const {
     return s;
   if (!(s = check_range("mppi.temperature", temperature, 1e-6, 1e9))) return s;
   if (!(s = check_range("mppi.target_ess_fraction", target_ess_fraction, 0.0, 1.0))) return s;
+  if (!(s = check_range("mppi.ood_stop_fraction", ood_stop_fraction, 0.0, 0.5))) return s;
   return Status::ok();
 }
 

@@ -26,7 +26,15 @@ struct MppiOptions {
   // the update's selectivity independent of the cost scale. 0 = fixed beta.
   double target_ess_fraction = 0.03;
   bool include_nominal_sample = true;  // sample 0 is the unperturbed warm start
-  std::uint64_t seed = 0x5eed;         // Philox key; plans depend on it and on the cycle count
+  // When the scene has agents outside the predictor's training ranges
+  // (prediction.check_ranges), this fraction of the samples (the last ones)
+  // is drawn around a stop - braking at fallback.decel to standstill along
+  // the warm start's steering - instead of around the warm start: with the
+  // perturbations alone (noise_accel_std) the samples stay near a plan that
+  // commits, and a stop the predictor cannot vouch against is never tried.
+  // [0, 0.5]; 0 = never.
+  double ood_stop_fraction = 0.125;
+  std::uint64_t seed = 0x5eed;  // Philox key; plans depend on it and on the cycle count
   Status validate() const;
 };
 
@@ -150,6 +158,12 @@ struct RiskOptions {
   // sigma * ood_sigma_scale must also be <= 20 m, the bound of sigma itself
   // (the kernel's domain R / sigma <= 200 only gets easier). 1 = no widening.
   double ood_sigma_scale = 3.0;
+  // A flagged agent is also scored on its constant-velocity path (it keeps
+  // its speed and heading: neither yields nor brakes), as one more
+  // independent collision term beside its widened mixture: outside the
+  // training ranges the rollouts' means are not trusted either (they lag
+  // behind agents faster than the data's). Default on.
+  bool ood_worst_case = true;
   Status validate() const;
 };
 

@@ -16,3 +16,7 @@ target_compile_definitions(test_planner_threads PRIVATE AIMPPI_SOURCE_DIR="${PRO
 # Scenes outside the training ranges (copies of the shipped model with ranges).
 aimppi_test(test_planner_ood SOURCES test_ood.cpp LIBS aimppi_graph nlohmann_json::nlohmann_json)
 target_compile_definitions(test_planner_ood PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The response to flagged agents: worst-case paths and stop samples.
+aimppi_test(test_planner_ood_response SOURCES test_ood_response.cpp
+  LIBS aimppi_graph nlohmann_json::nlohmann_json)
+target_compile_definitions(test_planner_ood_response PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -60,6 +60,8 @@ TEST(Options, EachInvalidFieldIsNamed) {
       {"mppi.dt", [](PlannerOptions& o) { o.mppi.dt = -0.1; }},
       {"mppi.temperature", [](PlannerOptions& o) { o.mppi.temperature = 0.0; }},
       {"mppi.noise_accel_std", [](PlannerOptions& o) { o.mppi.noise_accel_std = NAN; }},
+      {"mppi.ood_stop_fraction", [](PlannerOptions& o) { o.mppi.ood_stop_fraction = 0.6; }},
+      {"mppi.ood_stop_fraction", [](PlannerOptions& o) { o.mppi.ood_stop_fraction = -0.1; }},
       {"cost.w_lateral", [](PlannerOptions& o) { o.cost.w_lateral = -1.0; }},
       {"cost.path_resolution", [](PlannerOptions& o) { o.cost.path_resolution = 0.0; }},
       {"vehicle.wheelbase", [](PlannerOptions& o) { o.vehicle.wheelbase = INFINITY; }},
