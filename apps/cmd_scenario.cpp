@@ -63,7 +63,7 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
                     paths as well (default: scored; docs/planner.md)
   --ood-stop-fraction F
                     samples drawn around a stop when agents are flagged
-                    (default 0.125; 0 = never; docs/planner.md)
+                    (default 0 = never; docs/planner.md)
   --json            one JSON object on standard output
 )";
 

@@ -31,9 +31,11 @@ struct MppiOptions {
   // is drawn around a stop - braking at fallback.decel to standstill along
   // the warm start's steering - instead of around the warm start: with the
   // perturbations alone (noise_accel_std) the samples stay near a plan that
-  // commits, and a stop the predictor cannot vouch against is never tried.
-  // [0, 0.5]; 0 = never.
-  double ood_stop_fraction = 0.125;
+  // commits, and a stop is never tried. [0, 0.5]; 0 = never (default: off;
+  // it helps where stopping is safe, before a crossing, and harms merges
+  // into fast traffic, where slowing down is the myopic choice -
+  // docs/evaluation.md, "Beyond the training ranges").
+  double ood_stop_fraction = 0.0;
   std::uint64_t seed = 0x5eed;  // Philox key; plans depend on it and on the cycle count
   Status validate() const;
 };

@@ -29,6 +29,7 @@ using testing::RangesModel;
 
 PlannerOptions options(const std::string& model) {
   PlannerOptions o;
+  o.mppi.ood_stop_fraction = 0.125;  // (off by default)
   o.method = Method::kOurs;
   o.prediction.model_path = model;
   o.mppi.samples = 128;
