@@ -63,7 +63,8 @@ kernels::RiskGeometry widened_geometry(const kernels::RiskGeometry& base, double
 // ood_worst_case): it keeps its current speed and heading - it neither
 // yields nor brakes, whatever the predictor says of it. The rollouts cannot
 // be trusted there in their means, not only in their spread: beyond the
-// speeds of the training data they lag behind the agent. Its pose at time
+// speeds of the training data they have the agent answer the ego's cue as
+// slower agents did (docs/planner.md). Its pose at time
 // t is scored as one more, independent collision term of the agent beside
 // its predicted mixture, so a flagged agent costs at least what its
 // constant-velocity path costs.

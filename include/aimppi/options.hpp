@@ -163,8 +163,9 @@ struct RiskOptions {
   // A flagged agent is also scored on its constant-velocity path (it keeps
   // its speed and heading: neither yields nor brakes), as one more
   // independent collision term beside its widened mixture: outside the
-  // training ranges the rollouts' means are not trusted either (they lag
-  // behind agents faster than the data's). Default on.
+  // training ranges the rollouts' means are not trusted either (agents
+  // faster than the data's are predicted to yield as slower ones did).
+  // Default on.
   bool ood_worst_case = true;
   Status validate() const;
 };
