@@ -162,6 +162,13 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   if (o.risk.tabulated) tabulate_disk(m.geometry, kDiskTablePerSigma, m.disk_table);
   m.ood_geometry =
       widened_geometry(m.geometry, o.risk.ood_sigma_scale, kDiskTablePerSigma, m.ood_disk_table);
+  float far_agent = 0.0f, far_ego = 0.0f;
+  for (int c = 0; c < m.geometry.agent_circles; ++c)
+    far_agent = std::max(far_agent, std::abs(m.geometry.agent_offsets[c]));
+  for (int e = 0; e < m.geometry.ego_circles; ++e)
+    far_ego = std::max(far_ego, std::abs(m.geometry.ego_offsets[e]));
+  const float reach = m.geometry.ego_radius + m.geometry.agent_radius + far_agent + far_ego + 0.01f;
+  m.mc_reach2 = reach * reach;
   return Status::ok();
 }
 

@@ -48,6 +48,12 @@ struct InteractionStage::Impl {
   kernels::RiskGeometry ood_geometry;
   std::vector<float> ood_disk_table;
   ConstantVelocity worst_case;  // of the flagged agents (risk.ood_worst_case)
+  // Monte Carlo prefilter: a draw can touch a sample only if their reference
+  // points lie within this distance (squared; m^2), the pair radius plus both
+  // farthest circle offsets plus 1 cm for the float rounding of the exact
+  // test (triangle inequality). The offsets are sigma's alone, so one value
+  // serves both geometries; set at setup.
+  float mc_reach2 = 0.0f;
 
   int samples = 0, steps = 0, stride = 0, tokens = 0;
   int groups = 0, units = 0, rollouts = 0, max_agents = 0;

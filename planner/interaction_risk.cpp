@@ -80,18 +80,7 @@ void InteractionStage::Impl::monte_carlo(int g, int a, int k, int n, Scratch& s,
   const int draws = opt.risk.mc_draws;
   const kernels::RiskGeometry& geo = geometry_of(a);  // the agent's sigma
   const float r = geo.ego_radius + geo.agent_radius, r2 = r * r;
-  // A draw can touch a sample only if their reference points lie within
-  // the pair radius plus both farthest circle offsets (triangle
-  // inequality); the 1 cm margin covers the float rounding of the exact
-  // test, so skipping the farther pairs changes no count.
-  float reach = r + 0.01f;
-  float far_agent = 0.0f, far_ego = 0.0f;
-  for (int c = 0; c < geo.agent_circles; ++c)
-    far_agent = std::max(far_agent, std::abs(geo.agent_offsets[c]));
-  for (int e = 0; e < geo.ego_circles; ++e)
-    far_ego = std::max(far_ego, std::abs(geo.ego_offsets[e]));
-  reach += far_agent + far_ego;
-  const float reach2 = reach * reach;
+  const float reach2 = mc_reach2;  // farther pairs cannot touch (setup)
   for (int i = 0; i < n; ++i) s.p[i] = 0.0f;
   Philox::key_type key = {
       {static_cast<std::uint32_t>(opt.mppi.seed), static_cast<std::uint32_t>(opt.mppi.seed >> 32)}};

@@ -91,33 +91,35 @@ TEST(Threads, OverlappingCallsGetBusyAndThePlannerSurvives) {
   }
 }
 
+// The controls of the second cycle of a new planner on the road scene.
+std::vector<Control> two_cycles(const PlannerOptions& o) {
+  Planner planner(o);
+  testing::Road road;
+  std::vector<Control> controls;
+  for (int k = 0; k < 2; ++k) controls = planner.plan(road.scene).controls;
+  return controls;
+}
+
+void expect_same_controls(const std::vector<Control>& got, const std::vector<Control>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].accel, want[i].accel);
+    EXPECT_EQ(got[i].steering_rate, want[i].steering_rate);
+  }
+}
+
 // Distinct planners on distinct threads are independent: each gives the
 // plans it gives alone, bit for bit.
 TEST(Threads, DistinctPlannersOnDistinctThreadsAreIndependent) {
   const PlannerOptions o = options(Method::kOurs);
-  std::vector<Control> alone;
-  {
-    Planner planner(o);
-    testing::Road road;
-    for (int k = 0; k < 2; ++k) alone = planner.plan(road.scene).controls;
-  }
+  const std::vector<Control> alone = two_cycles(o);
   std::vector<Control> got[2];
   std::vector<std::thread> pool;
   for (int t = 0; t < 2; ++t) {
-    pool.emplace_back([&, t] {
-      Planner planner(o);
-      testing::Road road;
-      for (int k = 0; k < 2; ++k) got[t] = planner.plan(road.scene).controls;
-    });
+    pool.emplace_back([&, t] { got[t] = two_cycles(o); });
   }
   for (auto& th : pool) th.join();
-  for (const auto& g : got) {
-    ASSERT_EQ(g.size(), alone.size());
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      EXPECT_EQ(g[i].accel, alone[i].accel);
-      EXPECT_EQ(g[i].steering_rate, alone[i].steering_rate);
-    }
-  }
+  for (const auto& g : got) expect_same_controls(g, alone);
 }
 
 // A planner made on one thread after another thread's planner has ended,
@@ -128,19 +130,10 @@ TEST(Threads, DistinctPlannersOnDistinctThreadsAreIndependent) {
 // and that the new planner plans as one made alone.
 TEST(Threads, PlannerMadeAfterAnotherThreadsPlannerEnded) {
   const PlannerOptions o = options(Method::kOurs);
-  std::vector<Control> alone;
-  {
-    Planner planner(o);
-    testing::Road road;
-    for (int k = 0; k < 2; ++k) alone = planner.plan(road.scene).controls;
-  }
+  const std::vector<Control> alone = two_cycles(o);
   std::atomic<bool> first_ended{false};
   std::vector<Control> got[2];
-  auto run = [&](int t) {
-    Planner planner(o);
-    testing::Road road;
-    for (int k = 0; k < 2; ++k) got[t] = planner.plan(road.scene).controls;
-  };
+  auto run = [&](int t) { got[t] = two_cycles(o); };
   std::thread second([&] {
     while (!first_ended.load(std::memory_order_relaxed)) std::this_thread::yield();
     run(1);
@@ -151,13 +144,7 @@ TEST(Threads, PlannerMadeAfterAnotherThreadsPlannerEnded) {
   });
   first.join();
   second.join();
-  for (const auto& g : got) {
-    ASSERT_EQ(g.size(), alone.size());
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      EXPECT_EQ(g[i].accel, alone[i].accel);
-      EXPECT_EQ(g[i].steering_rate, alone[i].steering_rate);
-    }
-  }
+  for (const auto& g : got) expect_same_controls(g, alone);
 }
 
 }  // namespace
