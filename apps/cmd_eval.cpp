@@ -43,7 +43,8 @@ intervals (Wilson for rates, bootstrap for means) and paired tests of Ours
 against each method (McNemar, Wilcoxon, Holm; docs/evaluation.md).
   --out DIR          output folder: runs.jsonl (one record per run), eval.json
                      (the settings), tables.md, summary.json, logs/ (.npz);
-                     an existing folder with the same settings is resumed
+                     an existing folder with the same settings is resumed;
+                     a drawn one asked for more --runs grows (its runs kept)
   --scenarios LIST   default adjacent-merge,onramp-merge,left-turn
   --methods LIST     default ours,b1,b2,b3,b4 (also: tracking)
   --set NAME         sweep (default): the standard set, seeds BASE + i, every

@@ -172,6 +172,23 @@ void replace_file(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
+// True when `old` and `now` are settings of the same drawn set that differ
+// in the number of runs alone, with more runs now. A drawn run is fixed by
+// its seed (base_seed + run) and nothing else, so the runs already made are
+// the first runs of the larger set and only their settings id changes.
+bool grows_drawn_set(const json& old, const json& now) {
+  if (!old.is_object() || !now.is_object()) return false;
+  if (now.value("set", std::string()) != "drawn") return false;
+  const auto runs = [](const json& j) {
+    return j.contains("runs") && j["runs"].is_number_integer();
+  };
+  if (!runs(old) || !runs(now) || old["runs"].get<int>() >= now["runs"].get<int>()) return false;
+  json a = old, b = now;
+  a.erase("runs");
+  b.erase("runs");
+  return a == b;
+}
+
 }  // namespace
 
 std::vector<nlohmann::json> resume_folder(const std::string& out_dir,
@@ -180,15 +197,32 @@ std::vector<nlohmann::json> resume_folder(const std::string& out_dir,
   const fs::path out(out_dir);
   const fs::path settings_file = out / "eval.json", records_file = out / "runs.jsonl";
   const std::string id = settings_id(settings);
-  RecordScan scan =
-      scan_records(fs::exists(records_file) ? read_all(records_file) : "", id, base_seed);
+  std::string text = fs::exists(records_file) ? read_all(records_file) : "";
   if (fs::exists(settings_file)) {
     const auto old = nlohmann::json::parse(read_all(settings_file), nullptr, false);
-    if (old.is_discarded() || old != settings) {
+    if (!old.is_discarded() && grows_drawn_set(old, settings)) {
+      // More runs of the same drawn set: the records made under the old
+      // settings are re-stamped, and eval.json says the new number.
+      const RecordScan before = scan_records(text, settings_id(old), base_seed);
+      log << "aimppi eval: " << out.string() << " grows from " << old["runs"].get<int>() << " to "
+          << settings["runs"].get<int>() << " runs per cell; " << before.records.size()
+          << " runs already made are kept\n";
+      std::string restamped;
+      for (json r : before.records) {
+        if (r.contains("settings_id")) r["settings_id"] = id;
+        restamped += r.dump() + "\n";
+      }
+      for (const auto& d : before.dropped) restamped += d.text + "\n";
+      replace_file(records_file, restamped);
+      replace_file(settings_file, settings.dump(2) + "\n");
+      text = restamped;
+    } else if (old.is_discarded() || old != settings) {
       throw UsageError{"--out " + out.string() +
                        " holds an evaluation with other settings; choose another folder"};
     }
-  } else {
+  }
+  RecordScan scan = scan_records(text, id, base_seed);
+  if (!fs::exists(settings_file)) {
     // Without eval.json only records stamped with these settings count; any
     // other record (older, unstamped, or another evaluation's) would be
     // mixed into the tables under the new settings.

@@ -58,6 +58,11 @@ namespace aimppi::cli {
 // with scan_records, every dropped line is named on `log` and moved to
 // OUT/runs.rejected.jsonl, and runs.jsonl is rewritten with the valid
 // records only. Returns the valid records (their runs are done).
+// One difference is allowed: a drawn set (settings "set": "drawn") asked
+// for more runs than eval.json holds grows. A drawn run depends on its seed
+// alone, so the records of the old settings are re-stamped with the new
+// settings id, eval.json is rewritten, and only the new runs remain to do.
+// (A sweep cannot grow: its cooperativeness grid depends on the runs.)
 std::vector<nlohmann::json> resume_folder(const std::string& out, const nlohmann::json& settings,
                                           std::uint64_t base_seed, std::ostream& log);
 

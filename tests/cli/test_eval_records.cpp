@@ -160,6 +160,50 @@ TEST_F(Folder, OtherSettingsInEvalJsonAreRefused) {
   EXPECT_THROW(resume_folder(dir_.string(), settings_, 1000, log), UsageError);
 }
 
+TEST_F(Folder, ADrawnSetGrowsKeepingItsRuns) {
+  const json small = {{"runs", 2}, {"base_seed", 1000}, {"set", "drawn"}};
+  json large = small;
+  large["runs"] = 5;
+  write("eval.json", small.dump());
+  const std::string old_id = settings_id(small);
+  json foreign = good_record(1, "ffffffffffffffff");
+  write("runs.jsonl", good_record(0, old_id).dump() + "\n" + good_record(1, old_id).dump() + "\n" +
+                          foreign.dump() + "\n");
+  std::ostringstream log;
+  const auto records = resume_folder(dir_.string(), large, 1000, log);
+  ASSERT_EQ(records.size(), 2u);
+  for (const auto& r : records) EXPECT_EQ(r["settings_id"], settings_id(large));
+  EXPECT_EQ(records[1]["metrics"], good_record(1, old_id)["metrics"]);
+  EXPECT_EQ(json::parse(read("eval.json")), large);
+  EXPECT_NE(log.str().find("grows from 2 to 5"), std::string::npos) << log.str();
+  // The record of other settings is not adopted: it is moved aside.
+  EXPECT_EQ(read("runs.rejected.jsonl"), foreign.dump() + "\n");
+  std::ostringstream again;
+  EXPECT_EQ(resume_folder(dir_.string(), large, 1000, again).size(), 2u);
+  EXPECT_EQ(again.str(), "");
+}
+
+TEST_F(Folder, OnlyADrawnSetGrowsAndNothingShrinks) {
+  const json sweep_small = {{"runs", 2}, {"base_seed", 1000}};
+  const json drawn_small = {{"runs", 2}, {"base_seed", 1000}, {"set", "drawn"}};
+  const struct {
+    json before, now;
+  } refused[] = {
+      // the sweep's cooperativeness grid depends on the number of runs
+      {sweep_small, {{"runs", 5}, {"base_seed", 1000}}},
+      // fewer runs
+      {{{"runs", 5}, {"base_seed", 1000}, {"set", "drawn"}}, drawn_small},
+      // more runs and another difference
+      {drawn_small, {{"runs", 5}, {"base_seed", 1001}, {"set", "drawn"}}},
+  };
+  for (const auto& c : refused) {
+    write("eval.json", c.before.dump());
+    std::ostringstream log;
+    EXPECT_THROW(resume_folder(dir_.string(), c.now, 1000, log), UsageError) << c.now.dump();
+    EXPECT_EQ(json::parse(read("eval.json")), c.before);
+  }
+}
+
 TEST_F(Folder, DroppedLinesAreNamedMovedAndTheFileRewritten) {
   write("eval.json", settings_.dump());
   const std::string mine = settings_id(settings_);
