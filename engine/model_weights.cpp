@@ -298,7 +298,7 @@ std::vector<TensorSpec> expected_tensors(const ModelArch& a) {
   t.push_back({"head_ln.bias", {d}});
   t.push_back({"head.weight", {v, d}});
   t.push_back({"head.bias", {v}});
-  t.push_back({"vocab.poses", {v, kTokenPoses, 3}});
+  t.push_back({"vocab.poses", {v, kStepsPerToken, 3}});
   return t;
 }
 

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "aimppi/status.hpp"
+#include "aimppi/time_grid.hpp"
 #include "engine/safetensors.hpp"
 #include "kernels/aligned.hpp"
 
@@ -43,7 +44,6 @@ namespace aimppi::engine {
 inline constexpr const char* kModelFormat = "aimppi-garpm";
 inline constexpr const char* kModelFormatVersion = "1";
 inline constexpr int kLaneTypes = 4;     // main, ramp, turn, oncoming
-inline constexpr int kTokenPoses = 5;    // poses per token at 0.1 s .. 0.5 s
 inline constexpr int kEdgeFeatures = 6;  // spec §5
 inline constexpr int kMapFeatures = 4;   // spec §3
 inline constexpr int kMotionFeatures = 3;

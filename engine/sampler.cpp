@@ -160,9 +160,9 @@ Sampler::Sampler(const Model& model, const SamplerOptions& options)
       static_cast<std::size_t>(o.groups) * o.max_agents * o.future_steps * o.rollouts;
   m.tokens.assign(tok, -1);
   m.log_lik.assign(tok, 0.0f);
-  m.x.assign(tok * 5, 0.0f);
-  m.y.assign(tok * 5, 0.0f);
-  m.heading.assign(tok * 5, 0.0f);
+  m.x.assign(tok * kStepsPerToken, 0.0f);
+  m.y.assign(tok * kStepsPerToken, 0.0f);
+  m.heading.assign(tok * kStepsPerToken, 0.0f);
   if (o.record_logits) m.logits.assign(tok * static_cast<std::size_t>(a.vocab), 0.0f);
 }
 
@@ -418,8 +418,8 @@ void Sampler::Impl::advance(int g, int s, Select& sel, Workspace& ws) {
     if (!ws.valid[i]) {
       tokens[ti] = -1;
       log_lik[ti] = 0.0f;
-      for (int j = 0; j < 5; ++j) {
-        const std::size_t pi = out.pose_index(g, ag, 5 * s + j, b);
+      for (int j = 0; j < kStepsPerToken; ++j) {
+        const std::size_t pi = out.pose_index(g, ag, kStepsPerToken * s + j, b);
         x[pi] = ws.px[i];
         y[pi] = ws.py[i];
         heading[pi] = ws.ph[i];
@@ -431,10 +431,10 @@ void Sampler::Impl::advance(int g, int s, Select& sel, Workspace& ws) {
     log_lik[ti] = sel.log_lik[i];
     const float x0 = ws.px[i], y0 = ws.py[i], h0 = ws.ph[i], c = ws.pc[i], sn = ws.ps[i];
     Pose p{};
-    for (int j = 0; j < 5; ++j) {
+    for (int j = 0; j < kStepsPerToken; ++j) {
       const Pose t = v.pose(k, j);
       p = {x0 + c * t.x - sn * t.y, y0 + sn * t.x + c * t.y, wrap_angle(h0 + t.heading)};
-      const std::size_t pi = out.pose_index(g, ag, 5 * s + j, b);
+      const std::size_t pi = out.pose_index(g, ag, kStepsPerToken * s + j, b);
       x[pi] = p.x;
       y[pi] = p.y;
       heading[pi] = p.heading;

@@ -106,7 +106,7 @@ struct SamplerOutput {
     return ((static_cast<std::size_t>(g) * agents + a) * steps + s) * rollouts + b;
   }
   std::size_t pose_index(int g, int a, int j, int b) const {
-    return ((static_cast<std::size_t>(g) * agents + a) * 5 * steps + j) * rollouts + b;
+    return ((static_cast<std::size_t>(g) * agents + a) * kStepsPerToken * steps + j) * rollouts + b;
   }
 };
 

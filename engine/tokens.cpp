@@ -121,7 +121,7 @@ Status tokenize(const Vocabulary& v, std::span<const Pose> trajectory,
     return Status::format(StatusCode::kInvalidInput, "tokenize: first = %d outside [0, %d)", first,
                           n);
   }
-  const int steps = (n - 1 - first) / 5;
+  const int steps = (n - 1 - first) / kStepsPerToken;
   if (static_cast<int>(tokens.size()) < steps || static_cast<int>(reconstructed.size()) < steps ||
       static_cast<int>(token_valid.size()) < steps) {
     return Status::format(StatusCode::kOversizedInput,
@@ -130,7 +130,7 @@ Status tokenize(const Vocabulary& v, std::span<const Pose> trajectory,
   bool have = valid[first] != 0;
   Pose cur = trajectory[first];
   for (int t = 0; t < steps; ++t) {
-    const int e = first + 5 * (t + 1);
+    const int e = first + kStepsPerToken * (t + 1);
     if (have && valid[e]) {
       tokens[t] = match_token(v, cur, trajectory[e]);
       cur = apply_token(v, cur, tokens[t]);

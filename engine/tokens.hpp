@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "aimppi/status.hpp"
+#include "aimppi/time_grid.hpp"
 
 namespace aimppi::engine {
 
@@ -28,7 +29,7 @@ float wrap_angle(float a);
 
 class Vocabulary {
  public:
-  static constexpr int kPoses = 5;
+  static constexpr int kPoses = kStepsPerToken;  // one pose per 0.1 s step
 
   // poses: [size, 5, 3] (x, y, heading at 0.1 .. 0.5 s); box_length/width:
   // the nominal box of the contours (spec §1 "token_box").

@@ -37,9 +37,15 @@ double CycleGraph::Span::ms() const {
       .count();
 }
 
-CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int threads)
-    : core_(core), options_(options), threads_(threads), arena_(threads) {
-  InteractionStage* ia = core_.interaction();
+CycleGraph::CycleGraph(MppiCore& core, InteractionStage* interaction, const PlannerOptions& options,
+                       int threads)
+    : core_(core),
+      interaction_(interaction),
+      options_(options),
+      threads_(threads),
+      arena_(threads) {
+  InteractionStage* ia = interaction_;
+  if (ia != nullptr) risk_cost_.assign(static_cast<std::size_t>(core_.stride()), 0.0f);
   // Happens-before tokens, one per node (engine/happens_before.hpp): each
   // body acquires its predecessors' tokens and releases its own.
   const int chunks = core_.chunk_count();
@@ -70,7 +76,13 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       }
       HbTask task(finish_token);
       finish_start_ = Clock::now();
-      if (status_) core_.finalize(*plan_);
+      if (!status_) return;
+      if (ia == nullptr) {
+        core_.finalize(*plan_);
+      } else {
+        core_.finalize(*plan_, risk_cost_.data());
+        ia->diagnose(core_.chosen(), core_.weights(), core_.samples(), plan_->diagnostics);
+      }
     });
     for (int c = 0; c < chunks; ++c) {
       chunks_.push_back(std::make_unique<Node>(*graph_, [=, this](const continue_msg&) {
@@ -93,7 +105,7 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
       hb_acquire(start_token);
       HbTask task(encode_token);
       const auto a = Clock::now();
-      (void)core_.encode();  // its status reaches the cycle through cluster()
+      (void)ia->encode();  // its status reaches the cycle through cluster()
       encode_span_.record(a, Clock::now());
     });
     make_edge(*start_, *encode_);
@@ -111,9 +123,9 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
         hb_acquire(&g_hb_graph_start);
         hb_acquire(cluster_token);
         HbTask task(predict_token(g));
-        if (!status_ || g >= core_.interaction()->active_groups()) return;
+        if (!status_ || g >= ia->active_groups()) return;
         const auto a = Clock::now();
-        core_.predict(g);
+        ia->predict(g);
         predict_span_.record(a, Clock::now());
       }));
       make_edge(*cluster_, *predict_.back());
@@ -124,9 +136,9 @@ CycleGraph::CycleGraph(MppiCore& core, const PlannerOptions& options, int thread
         hb_acquire(&g_hb_graph_start);
         hb_acquire(predict_token(shared ? 0 : u));
         HbTask task(risk_token(u));
-        if (!status_ || core_.interaction()->unit_group(u) < 0) return;
+        if (!status_ || ia->unit_group(u) < 0) return;
         const auto a = Clock::now();
-        core_.risk(u);
+        ia->risk(u, core_.view(), risk_cost_.data());
         risk_span_.record(a, Clock::now());
       }));
       make_edge(*predict_[shared ? 0 : u], *risk_.back());
@@ -157,7 +169,7 @@ CycleGraph::~CycleGraph() {
 // taken off the budget first (when even one cluster does not fit, one is
 // predicted and the cycle ends flagged over budget).
 int CycleGraph::affordable_clusters() const {
-  const int configured = core_.interaction()->groups();
+  const int configured = interaction_->groups();
   if (options_.budget.cycle_ms <= 0.0 || configured <= 1 || predict_per_group_ms_ <= 0.0) {
     return configured;
   }
@@ -169,11 +181,20 @@ int CycleGraph::affordable_clusters() const {
 
 void CycleGraph::on_cluster() {
   chunks_done_ = Clock::now();
-  const int configured = core_.interaction()->groups();
+  const int configured = interaction_->groups();
   const int active = affordable_clusters();
   degraded_ = active < configured;
-  status_ = core_.cluster(active);
+  status_ = interaction_->cluster(core_.view(), active);
   cluster_done_ = Clock::now();
+}
+
+Status CycleGraph::prepare(const Scene& scene) {
+  if (Status s = core_.prepare(scene); !s) return s;
+  if (interaction_ == nullptr) return Status::ok();
+  std::fill(risk_cost_.begin(), risk_cost_.end(), 0.0f);
+  if (Status s = interaction_->prepare(scene, core_.origin()); !s) return s;
+  if (interaction_->flagged_agents() > 0) core_.draw_stop_samples();
+  return Status::ok();
 }
 
 Status CycleGraph::run(Plan& plan, Clock::time_point started) {
@@ -196,7 +217,7 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
   });
   const auto done = Clock::now();
   auto& t = plan.diagnostics.times;
-  InteractionStage* ia = core_.interaction();
+  InteractionStage* ia = interaction_;
   if (ia == nullptr) {
     t.rollout_ms = ms_between(t0, finish_start_);
   } else {

@@ -1,4 +1,11 @@
-// The oneTBB flow graph of one planning cycle, built once at setup.
+// The oneTBB flow graph of one planning cycle, built once at setup. It holds
+// the two stages of a cycle side by side - the MPPI core (planner/
+// mppi_core.hpp: samples, rollouts, tracking cost, update) and, for the
+// interaction-aware methods, the interaction stage (planner/interaction.hpp:
+// encoding, clustering, prediction, risk, diagnostics) - and is the one place
+// where they are wired: the core's samples go to the interaction stage, the
+// interaction stage's risk row (one cost per sample, owned here) goes back
+// to the core's update.
 //
 // Path tracking only:
 //
@@ -31,20 +38,29 @@
 
 #include "aimppi/options.hpp"
 #include "aimppi/plan.hpp"
+#include "kernels/aligned.hpp"
+#include "planner/interaction.hpp"
 #include "planner/mppi_core.hpp"
 
 namespace aimppi::detail {
 
 class CycleGraph {
  public:
-  // threads: arena concurrency (>= 1). The core must outlive the graph.
-  CycleGraph(MppiCore& core, const PlannerOptions& options, int threads);
+  // threads: arena concurrency (>= 1). interaction: set up, or null (path
+  // tracking). Both stages must outlive the graph.
+  CycleGraph(MppiCore& core, InteractionStage* interaction, const PlannerOptions& options,
+             int threads);
   ~CycleGraph();
   CycleGraph(const CycleGraph&) = delete;
   CycleGraph& operator=(const CycleGraph&) = delete;
 
-  // Runs the cycle into `plan`; `started` is when the cycle began (for the
-  // budget). Returns the status of the interaction stages (ok for tracking).
+  // The serial start of a cycle: the core's prepare(), then the interaction
+  // stage's in the core's frame, then - with agents outside the training
+  // ranges - the core's stop samples. Not ok: the scene cannot be planned.
+  Status prepare(const Scene& scene);
+  // Runs the cycle into `plan` (after prepare()); `started` is when the
+  // cycle began (for the budget). Returns the status of the interaction
+  // stages (ok for tracking).
   Status run(Plan& plan, std::chrono::steady_clock::time_point started);
 
  private:
@@ -63,6 +79,8 @@ class CycleGraph {
   int affordable_clusters() const;
 
   MppiCore& core_;
+  InteractionStage* interaction_;
+  AlignedVector<float> risk_cost_;  // the risk cost of each sample (interaction-aware methods)
   PlannerOptions options_;
   int threads_;
   tbb::task_arena arena_;

@@ -83,8 +83,8 @@ Status Planner::Impl::setup(int threads) {
     plan.diagnostics.collision_profile.assign(steps, 0.0);
     plan.diagnostics.cluster_sizes.assign(options.prediction.clusters, 0);
   }
-  core.setup(options, *kernels, ia);
-  graph = std::make_unique<detail::CycleGraph>(core, options, threads);
+  core.setup(options, *kernels);
+  graph = std::make_unique<detail::CycleGraph>(core, ia, options, threads);
   return Status::ok();
 }
 
@@ -173,7 +173,7 @@ const Plan& Planner::Impl::run_cycle(const Scene& scene) {
                                scene.ego, m.setup_status, m.plan);
     return m.plan;
   }
-  Status s = m.core.prepare(scene);
+  Status s = m.graph->prepare(scene);
   times.prepare_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   if (s) s = m.graph->run(m.plan, t0);
   if (!s) {

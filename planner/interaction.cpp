@@ -55,15 +55,6 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   m.samples = o.mppi.samples;
   m.steps = o.mppi.steps;
   m.stride = stride;
-  if (m.steps % kStepsPerToken != 0) {
-    return Status::format(StatusCode::kInvalidOption,
-                          "mppi.steps = %d: must be a multiple of %d (0.5 s tokens) for method %s",
-                          m.steps, kStepsPerToken, std::string(to_string(o.method)).c_str());
-  }
-  if (std::abs(o.mppi.dt - 0.1) > 1e-9) {
-    return Status::format(StatusCode::kInvalidOption,
-                          "mppi.dt = %g: the predictor works at 0.1 s steps", o.mppi.dt);
-  }
   m.tokens = m.steps / kStepsPerToken;
   const auto& p = o.prediction;
   const bool clustered = uses_clusters(o.method);

@@ -40,16 +40,9 @@
 #include "kernels/aligned.hpp"
 #include "kernels/kernels.hpp"
 #include "planner/clustering.hpp"
+#include "planner/sample_view.hpp"
 
 namespace aimppi::detail {
-
-// Read-only view of the sampled controls and rolled-out states (rows layout
-// [k * stride + i], ego-centred frame).
-struct SampleView {
-  const float *x, *y, *heading, *speed, *steering;  // steps + 1 rows
-  const float *accel, *steering_rate;               // steps rows
-  int samples, steps, stride;
-};
 
 // Per-step mixture weights of one agent (paper eqs. 7-9): log_lik holds the
 // per-step log-likelihoods [tokens][rollouts] of its rollouts; weights[t][b]
@@ -84,10 +77,10 @@ class InteractionStage {
   // Adds each of the unit's samples' risk cost to risk_cost[i].
   void risk(int unit, const SampleView& samples, float* risk_cost);
 
-  // Intents and collision profile for the plan's trajectory (T + 1 states,
-  // ego-centred float frame) given the importance weights of the samples.
-  void diagnose(const float* plan_x, const float* plan_y, const float* plan_heading,
-                const float* weights, int samples, Diagnostics& d);
+  // Intents, collision profile and the risk cost of the plan's trajectory
+  // (T + 1 states, ego-centred float frame; d.chosen.risk) given the
+  // importance weights of the samples.
+  void diagnose(const ChosenPath& plan, const float* weights, int samples, Diagnostics& d);
   double counted_flops() const;
   const Status& sampler_status() const;
 

@@ -17,7 +17,6 @@ namespace aimppi::detail {
 
 inline constexpr int kHistoryTokens = 2;    // 1 s of history at the token level
 inline constexpr int kHistorySamples = 11;  // poses at -1.0, -0.9, ..., 0 s
-inline constexpr int kStepsPerToken = 5;
 // Disk-probability table resolution (entries per sigma): linear
 // interpolation errs by < 3e-7 (kernels.hpp, build_disk_table).
 inline constexpr int kDiskTablePerSigma = 512;

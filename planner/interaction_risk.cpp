@@ -174,9 +174,10 @@ void InteractionStage::risk(int unit, const SampleView& v, float* risk_cost) {
   for (int j = 0; j < n; ++j) risk_cost[m.order[m.unit_begin[unit] + j]] += s.cost[j];
 }
 
-void InteractionStage::diagnose(const float* px, const float* py, const float* ph,
-                                const float* weights, int samples, Diagnostics& d) {
+void InteractionStage::diagnose(const ChosenPath& plan, const float* weights, int samples,
+                                Diagnostics& d) {
   Impl& m = *impl_;
+  const float *px = plan.x, *py = plan.y, *ph = plan.heading;
   d.overlapping_agents = m.overlapping;
   report_ranges(m.range_check, m.ood, d);
   d.clusters = m.active;
@@ -199,6 +200,7 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
   d.counted_risk_flops = m.opt.risk.estimator == RiskEstimator::kAnalytic ? terms * per_term : 0.0;
   d.intent_count = 0;
   std::fill(d.collision_profile.begin(), d.collision_profile.end(), 0.0);
+  d.chosen.risk = 0.0;
   if (!m.sampler_status) return;
   // The group carrying the most importance weight.
   int best = 0;
@@ -233,6 +235,10 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
     }
     d.collision_profile[k - 1] = 1.0 - s.survival[0];
   }
+  // The plan's risk cost (paper eq. 13), as the samples were charged.
+  for (double p : d.collision_profile) {
+    d.chosen.risk += m.opt.risk.w_soft * p + (p > m.opt.risk.threshold ? m.opt.risk.w_hard : 0.0);
+  }
   // Intents: in each rollout, the nearest approach between the plan's and
   // the agent's paths (any two times); within reach, the one that gets
   // there first passes first.
@@ -249,7 +255,7 @@ void InteractionStage::diagnose(const float* px, const float* py, const float* p
       int ke = 0, ka = 0;
       for (int i = 0; i <= m.steps; ++i) {
         const float ex = px[i] + off * std::cos(ph[i]), ey = py[i] + off * std::sin(ph[i]);
-        for (int j = 0; j < 5 * m.tokens; ++j) {
+        for (int j = 0; j < kStepsPerToken * m.tokens; ++j) {
           const std::size_t at = out.pose_index(best, a, j, b);
           const float dx = out.x[at] - ex, dy = out.y[at] - ey;
           const float d2 = dx * dx + dy * dy;

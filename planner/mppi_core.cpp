@@ -8,11 +8,9 @@
 
 namespace aimppi::detail {
 
-void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& kernels,
-                     InteractionStage* interaction) {
+void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& kernels) {
   opt_ = options;
   kernels_ = &kernels;
-  interaction_ = interaction;
   const auto& v = options.vehicle;
   bike_ = {static_cast<float>(options.mppi.dt), static_cast<float>(v.wheelbase),
            static_cast<float>(v.max_steering),  static_cast<float>(v.max_steering_rate),
@@ -33,8 +31,7 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
   accel_.assign(ctrl, 0.0f);
   steer_.assign(ctrl, 0.0f);
   for (auto* b : {&x_, &y_, &heading_, &speed_, &steering_}) b->assign(state, 0.0f);
-  for (auto* b :
-       {&tracking_, &speed_cost_, &effort_, &terminal_, &total_, &weights_, &scratch_, &risk_})
+  for (auto* b : {&tracking_, &speed_cost_, &effort_, &terminal_, &total_, &weights_, &scratch_})
     b->assign(stride_, 0.0f);
   best_accel_.assign(steps_, 0.0f);
   best_steer_.assign(steps_, 0.0f);
@@ -89,15 +86,10 @@ Status MppiCore::prepare(const Scene& scene) {
       std::clamp(ego_.steering, -opt_.vehicle.max_steering, opt_.vehicle.max_steering));
   target_speed_ = static_cast<float>(std::min(scene.route.target_speed, opt_.vehicle.max_speed));
   stop_first_ = samples_;
-  if (interaction_ != nullptr) {
-    std::fill(risk_.begin(), risk_.end(), 0.0f);
-    if (Status s = interaction_->prepare(scene, {ego_.x, ego_.y}); !s) return s;
-    if (interaction_->flagged_agents() > 0) prepare_stop();
-  }
   return Status::ok();
 }
 
-void MppiCore::prepare_stop() {
+void MppiCore::draw_stop_samples() {
   const int n = static_cast<int>(opt_.mppi.ood_stop_fraction * samples_);
   if (n <= 0) return;
   // Braking at the fallback's deceleration to standstill, then holding.
@@ -115,14 +107,6 @@ void MppiCore::prepare_stop() {
 SampleView MppiCore::view() const {
   return {x_.data(),     y_.data(),     heading_.data(), speed_.data(), steering_.data(),
           accel_.data(), steer_.data(), samples_,        steps_,        stride_};
-}
-
-Status MppiCore::encode() {
-  return interaction_->encode();
-}
-
-Status MppiCore::cluster(int active_clusters) {
-  return interaction_->cluster(view(), active_clusters);
 }
 
 kernels::TrackingParams MppiCore::tracking_params() const {
@@ -213,10 +197,10 @@ kernels::WeightsSummary MppiCore::compute_weights() {
                               weights_.data());
 }
 
-void MppiCore::finalize(Plan& plan) {
+void MppiCore::finalize(Plan& plan, const float* risk) {
   const auto& k = *kernels_;
-  if (interaction_ != nullptr) {
-    for (int i = 0; i < samples_; ++i) total_[i] += risk_[i];
+  if (risk != nullptr) {
+    for (int i = 0; i < samples_; ++i) total_[i] += risk[i];
   }
   const kernels::WeightsSummary ws = compute_weights();
   k.weighted_sum(weights_.data(), accel_.data(), samples_, steps_, stride_, best_accel_.data());
@@ -251,15 +235,7 @@ void MppiCore::finalize(Plan& plan) {
   d.mean_cost = finite > 0 ? mean / finite : 0.0;
   d.effective_sample_size = ws.ess;
   d.temperature = temperature_;
-  d.chosen = {tr, sp, ef, te, 0.0};
-  if (interaction_ != nullptr) {
-    interaction_->diagnose(bx_.data(), by_.data(), bh_.data(), weights_.data(), samples_, d);
-    double risk = 0.0;
-    for (double p : d.collision_profile) {
-      risk += opt_.risk.w_soft * p + (p > opt_.risk.threshold ? opt_.risk.w_hard : 0.0);
-    }
-    d.chosen.risk = risk;
-  }
+  d.chosen = {tr, sp, ef, te, 0.0};  // the risk: InteractionStage::diagnose()
   plan.status = Status::ok();
   plan.fallback = false;
   plan.degraded = false;

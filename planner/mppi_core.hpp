@@ -1,17 +1,19 @@
 // The sampling core of one MPPI planning cycle, split into stages that the
-// flow graph (graph/) schedules:
+// flow graph (graph/cycle_graph.hpp) schedules beside the interaction stage
+// (planner/interaction.hpp), which it knows nothing of:
 //
-//   prepare(scene)   serial: validate the scene, build the reference path,
-//                    fix the ego-centred frame.
-//   run_chunk(c)     parallel over chunks of samples: Philox noise, perturb
-//                    the warm start, clamp, roll out, path-tracking cost.
-//   encode()         interaction-aware methods, may run beside the chunks:
-//                    the predictor's shared pass (InteractionStage)
-//   cluster()        serial, after the chunks and encode(): k-means, the ego
-//                    plans and their forced tokens
-//   predict(g)/risk(u) per cluster: rollouts of the predictor, risk costs
-//   finalize(plan)   serial: importance weights, weighted update, the plan's
-//                    trajectory and cost breakdown, shifted warm start.
+//   prepare(scene)        serial: validate the scene, build the reference
+//                         path, fix the ego-centred frame (origin()).
+//   draw_stop_samples()   optional, after prepare(): this cycle, the last
+//                         mppi.ood_stop_fraction of the samples are drawn
+//                         around a stop instead of the warm start.
+//   run_chunk(c)          parallel over chunks of samples: Philox noise,
+//                         perturb the warm start, clamp, roll out,
+//                         path-tracking cost. view() then reads the samples.
+//   finalize(plan, risk)  serial: the risk row (one cost per sample, or
+//                         none) added to the tracking costs, importance
+//                         weights, weighted update, the plan's trajectory
+//                         and cost breakdown, shifted warm start.
 //
 // Every buffer is sized in setup(); the stages allocate nothing. Chunks write
 // disjoint sample ranges and every reduction runs serially in a fixed order,
@@ -25,32 +27,31 @@
 #include "aimppi/types.hpp"
 #include "kernels/aligned.hpp"
 #include "kernels/kernels.hpp"
-#include "planner/interaction.hpp"
 #include "planner/route.hpp"
+#include "planner/sample_view.hpp"
 
 namespace aimppi::detail {
 
 class MppiCore {
  public:
-  // options must be valid (checked by the caller). interaction: the
-  // interaction-aware stages (set up by the caller), or null for tracking.
-  void setup(const PlannerOptions& options, const kernels::KernelTable& kernels,
-             InteractionStage* interaction = nullptr);
+  // options must be valid (checked by the caller).
+  void setup(const PlannerOptions& options, const kernels::KernelTable& kernels);
   int stride() const { return stride_; }
 
   int chunk_count() const { return chunks_; }
   const kernels::KernelTable& kernels() const { return *kernels_; }
 
   Status prepare(const Scene& scene);
+  // The ego's position in the world frame: the origin of this cycle's frame.
+  Point2 origin() const { return {ego_.x, ego_.y}; }
+  void draw_stop_samples();
   void run_chunk(int chunk);
-  // The predictor's shared pass (may run while the chunks roll out), then
-  // the clustering (after both).
-  Status encode();
-  Status cluster(int active_clusters);
-  void predict(int group) { interaction_->predict(group); }
-  void risk(int unit) { interaction_->risk(unit, view(), risk_.data()); }
-  InteractionStage* interaction() const { return interaction_; }
-  void finalize(Plan& plan);
+  SampleView view() const;
+  // risk: a cost per sample (samples() values) added to the path-tracking
+  // cost, or null (path tracking only).
+  void finalize(Plan& plan, const float* risk = nullptr);
+  ChosenPath chosen() const { return {bx_.data(), by_.data(), bh_.data()}; }
+  const float* weights() const { return weights_.data(); }
 
   // Forgets the warm start and the last applied control.
   void reset();
@@ -69,7 +70,6 @@ class MppiCore {
     return steer_[static_cast<std::size_t>(k) * stride_ + i];
   }
   float sample_cost(int i) const { return total_[i]; }
-  float sample_risk(int i) const { return risk_[i]; }
   float sample_weight(int i) const { return weights_[i]; }
   int samples() const { return samples_; }
   int steps() const { return steps_; }
@@ -80,8 +80,6 @@ class MppiCore {
   }
   kernels::TrackingParams tracking_params() const;
   kernels::WeightsSummary compute_weights();
-  void prepare_stop();  // the stop samples of a cycle with flagged agents
-  SampleView view() const;
 
   PlannerOptions opt_;
   const kernels::KernelTable* kernels_ = nullptr;
@@ -108,8 +106,6 @@ class MppiCore {
   AlignedVector<float> accel_, steer_;                       // T rows: perturbed, then effective
   AlignedVector<float> x_, y_, heading_, speed_, steering_;  // T + 1 rows
   AlignedVector<float> tracking_, speed_cost_, effort_, terminal_, total_, weights_, scratch_;
-  AlignedVector<float> risk_;  // risk cost per sample (interaction-aware methods)
-  InteractionStage* interaction_ = nullptr;
 
   // One-sample buffers to evaluate the chosen sequence with the same kernels.
   AlignedVector<float> best_accel_, best_steer_;

@@ -1,5 +1,8 @@
 #include "aimppi/options.hpp"
 
+#include <cmath>
+#include <string>
+
 #include "planner/validate.hpp"
 
 namespace aimppi {
@@ -156,6 +159,17 @@ Status PlannerOptions::validate() const {
                           static_cast<int>(method));
   }
   if (!(s = prediction.validate())) return s;
+  // The predictor's time grid (kPredictorDt, kStepsPerToken).
+  if (mppi.steps % kStepsPerToken != 0) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "mppi.steps = %d: must be a multiple of %d (0.5 s tokens) for method %s",
+                          mppi.steps, kStepsPerToken, std::string(to_string(method)).c_str());
+  }
+  if (std::abs(mppi.dt - kPredictorDt) > 1e-9) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "mppi.dt = %g: the predictor works at %g s steps (method %s)", mppi.dt,
+                          kPredictorDt, std::string(to_string(method)).c_str());
+  }
   if (prediction.clusters > mppi.samples) {
     // Was clamped silently: say so instead (each cluster needs a sample).
     return Status::format(StatusCode::kInvalidOption,

@@ -9,6 +9,7 @@
 
 #include "aimppi/dynamics.hpp"
 #include "aimppi/status.hpp"
+#include "aimppi/time_grid.hpp"
 
 namespace aimppi {
 
@@ -16,7 +17,7 @@ namespace aimppi {
 struct MppiOptions {
   int samples = 1024;                    // M, control sequences per cycle, 1..65536
   int steps = 40;                        // T, horizon steps, 1..400
-  double dt = 0.1;                       // s, step length, (0, 1]
+  double dt = kPredictorDt;              // s, step length, [0.001, 1]
   double noise_accel_std = 0.5;          // m/s^2, perturbation std of acceleration
   double noise_steering_rate_std = 0.2;  // rad/s, perturbation std of steering rate
   double temperature = 1.0;              // beta in exp(-(S - rho)/beta), > 0

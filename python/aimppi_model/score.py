@@ -33,10 +33,10 @@ import numpy as np
 import torch
 
 from . import data, fastenv, map_tokens, rollout
+from .tokens import STEPS_PER_TOKEN as TOKEN  # 0.1 s steps per token
 from .evaluate import HIST, _log, auc, history, project_s
 from .export import load_model
 
-TOKEN = 5  # 0.1 s steps per token
 PLANS = ("assertive", "passive")
 
 

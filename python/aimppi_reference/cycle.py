@@ -50,7 +50,7 @@ from .scene import VehicleParams, step_bicycle  # noqa: E402
 DEFAULT_MODEL = os.path.join(HERE, "..", "..", "models", "garpm.safetensors")
 HISTORY_TOKENS = 2    # 1 s of history at the token level
 HISTORY_SAMPLES = 11  # poses at -1.0 .. 0 s
-STEPS_PER_TOKEN = 5
+STEPS_PER_TOKEN = tokens.STEPS_PER_TOKEN  # aimppi::kStepsPerToken
 
 
 @dataclass
@@ -616,7 +616,7 @@ class ReferencePlanner:
         self.pred = Predictor(self.model)
         o = self.o
         if o.steps % STEPS_PER_TOKEN:
-            raise ValueError("steps = %d: must be a multiple of 5" % o.steps)
+            raise ValueError("steps = %d: must be a multiple of %d" % (o.steps, STEPS_PER_TOKEN))
         self.tokens = o.steps // STEPS_PER_TOKEN
         eo, er = circle_cover(o.circles, self.vp.length, self.vp.width, self.vp.rear_overhang)
         box = self.model.arch["token_box"]

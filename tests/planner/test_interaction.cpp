@@ -180,20 +180,23 @@ TEST(Interaction, MonteCarloAgreesWithTheAnalyticRisk) {
     InteractionStage ia;
     ASSERT_TRUE(ia.setup(o, model, kernels::best_kernels(), 128, 1).is_ok());
     MppiCore core;
-    core.setup(o, kernels::best_kernels(), &ia);
+    core.setup(o, kernels::best_kernels());
     testing::Road road;
     // An agent drifting close beside the ego: partial collision probabilities.
     for (auto& p : road.scene.agents[0].history) {
       p.y = -0.6;
       p.x -= 10.0;
     }
+    // The stages in the order the cycle graph runs them.
     ASSERT_TRUE(core.prepare(road.scene).is_ok());
-    ASSERT_TRUE(core.encode().is_ok());
+    ASSERT_TRUE(ia.prepare(road.scene, core.origin()).is_ok());
+    ASSERT_TRUE(ia.encode().is_ok());
     for (int c = 0; c < core.chunk_count(); ++c) core.run_chunk(c);
-    ASSERT_TRUE(core.cluster(2).is_ok());
-    for (int g = 0; g < ia.groups(); ++g) core.predict(g);
-    for (int u = 0; u < ia.units(); ++u) core.risk(u);
-    for (int i = 0; i < 128; ++i) risk[e].push_back(core.sample_risk(i));
+    ASSERT_TRUE(ia.cluster(core.view(), 2).is_ok());
+    for (int g = 0; g < ia.groups(); ++g) ia.predict(g);
+    risk[e].assign(static_cast<std::size_t>(core.stride()), 0.0f);
+    for (int u = 0; u < ia.units(); ++u) ia.risk(u, core.view(), risk[e].data());
+    risk[e].resize(128);
   }
   double sum_a = 0, sum_m = 0, sum_diff = 0;
   for (int i = 0; i < 128; ++i) {

@@ -14,6 +14,7 @@
 
 #include "aimppi/aimppi.hpp"
 #include "engine/model_weights.hpp"
+#include "graph/cycle_graph.hpp"
 #include "kernels/kernels.hpp"
 #include "planner/interaction.hpp"
 #include "planner/mppi_core.hpp"
@@ -78,9 +79,10 @@ std::vector<float> sampled_accel(const PlannerOptions& o, int* flagged) {
   InteractionStage ia;
   EXPECT_TRUE(ia.setup(o, model, kernels::best_kernels(), 128, 1).is_ok());
   MppiCore core;
-  core.setup(o, kernels::best_kernels(), &ia);
+  core.setup(o, kernels::best_kernels());
   testing::Road road;
-  EXPECT_TRUE(core.prepare(road.scene).is_ok());
+  CycleGraph graph(core, &ia, o, 1);
+  EXPECT_TRUE(graph.prepare(road.scene).is_ok());
   for (int c = 0; c < core.chunk_count(); ++c) core.run_chunk(c);
   *flagged = ia.flagged_agents();
   std::vector<float> a;

@@ -87,6 +87,35 @@ TEST(Options, EachInvalidFieldIsNamed) {
   }
 }
 
+// The interaction-aware methods plan on the predictor's time grid
+// (aimppi/time_grid.hpp): validate() says so before any model is opened;
+// path tracking may use any step within the bounds.
+TEST(Options, InteractionAwareMethodsNeedThePredictorsTimeGrid) {
+  const struct {
+    const char* field;
+    int steps;
+    double dt;
+  } cases[] = {{"mppi.steps", 42, kPredictorDt}, {"mppi.dt", 40, 0.05}, {"mppi.dt", 40, 0.1001}};
+  for (const auto& c : cases) {
+    PlannerOptions o = small();
+    o.mppi.steps = c.steps;
+    o.mppi.dt = c.dt;
+    EXPECT_TRUE(o.validate().is_ok()) << "path tracking: " << c.field;
+    o.method = Method::kOurs;
+    o.prediction.model_path = "/nonexistent/garpm.safetensors";
+    const Status s = o.validate();
+    EXPECT_EQ(s.code(), StatusCode::kInvalidOption) << c.field;
+    EXPECT_NE(std::string(s.message()).find(c.field), std::string::npos) << s.message();
+    Planner planner(o);
+    EXPECT_EQ(planner.setup_status().code(), StatusCode::kInvalidOption);
+  }
+  PlannerOptions o = small();
+  o.method = Method::kOurs;
+  o.prediction.model_path = "x";
+  o.mppi.steps = 4 * kStepsPerToken;
+  EXPECT_TRUE(o.validate().is_ok());
+}
+
 // The training-range options (docs/planner.md, "Outside the training
 // ranges"): ood_sigma_scale in [1, 20] and sigma * ood_sigma_scale <= 20 m,
 // sigma's own bound; check_ranges needs no check.
