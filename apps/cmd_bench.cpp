@@ -35,10 +35,6 @@ usage: aimppi bench [options]
   --workload NAME   tracking (default; MPPI core, path-tracking costs only),
                     W-ref (M 1024, C 8, B 16, 8 agents, 5 lanes) or
                     W-large (M 2048, C 16, B 32, 16 agents, 10 lanes)
-  --samples M       MPPI samples (default: the workload's), 1..65536
-  --steps T         horizon steps (default 40), 1..400
-  --clusters C      k-means clusters predicted (W-ref/W-large), 1..64
-  --rollouts B      predictor rollouts per cluster (W-ref/W-large), 1..256
   --agents N        agents around the ego, all of them predicted
                     (prediction.max_agents = N; W-ref/W-large), 1..64:
                     N below the workload's count keeps the N nearest to the
@@ -46,18 +42,8 @@ usage: aimppi bench [options]
                     (a = 8, 9, ... on W-ref: lanes other than the ego's,
                     x = -32 + 8 ((5a) mod 9) m, 6 + 0.4 (a mod 5) m/s),
                     skipping taken slots: at most 36 on W-ref (64 on W-large)
-  --method NAME     ours (default), b1, b2, b3, b4, tracking
-  --threads T       worker threads (default: all cores)
   --cycles N        timed cycles (default 100)
   --warmup N        untimed cycles first (default 5)
-  --model FILE      predictor weights (default: the shipped model)
-  --risk-exact      disk probability by quadrature per mixture component
-                    instead of the table built at setup (docs/planner.md)
-  --fp32            the predictor's products in float32 (prediction.precision
-                    = float32); the default is bf16 operands with float32
-                    sums where the CPU has AVX512_BF16 (float32 without it,
-                    "bf16_active": false)
-  --bf16            the default precision, said explicitly
   --json            one JSON object: median_ms, p99_ms, stage_median_ms,
                     predictor_flops, gemm_gflops_per_s_one_core, agents,
                     floor_ms, median_over_floor (and the bf16 ones),
@@ -65,7 +51,9 @@ usage: aimppi bench [options]
                     chosen_risk_median, largest_cluster_share_median, ...
 
 The workload runs closed loop on its own plans (agents at constant speed)
-and starts again when the ego passes x = 150 m.
+and starts again when the ego passes x = 150 m. The planner options below
+change the workload's (--samples, --clusters, --rollouts, --method, --fp32:
+"bf16_active" in the JSON says whether bf16 products ran).
 )";
 
 double quantile(std::vector<double> v, double q) {
@@ -159,47 +147,33 @@ struct Rates {
 
 int bench(const Args& args) {
   if (args.flag("help")) {
-    std::cout << kBenchHelp;
+    std::cout << kBenchHelp << planner_options_help();
     return 0;
   }
-  args.reject_unknown({"workload", "samples", "steps", "threads", "cycles", "json", "warmup",
-                       "model", "method", "clusters", "rollouts", "agents", "risk-exact", "bf16",
-                       "fp32", "help"});
+  std::vector<std::string> known = {"workload", "cycles", "json", "warmup", "agents", "help"};
+  known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
+  args.reject_unknown(known);
   const std::string name = args.get_string("workload", "tracking");
   Workload w;
   if (!make_workload(name, args.get_string("model", default_model_path()), &w)) {
     throw UsageError{"--workload " + name + ": unknown (known: tracking, W-ref, W-large)"};
   }
   PlannerOptions& opt = w.options;
-  if (args.has("method")) {
-    const std::string m = args.get_string("method", "ours");
-    if (!parse_method(m, &opt.method)) throw UsageError{"--method = '" + m + "': unknown"};
-  }
   const bool interaction = name != "tracking";
-  if (args.flag("risk-exact")) opt.risk.tabulated = false;  // the quadrature per component
-  if (args.flag("bf16") && args.flag("fp32")) throw UsageError{"--bf16 and --fp32: choose one"};
-  if (args.flag("bf16")) opt.prediction.precision = Precision::kBf16;
-  if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
-  const bool bf16_active = opt.prediction.precision == Precision::kBf16 && interaction &&
-                           opt.method != Method::kTrackingOnly &&
-                           engine::find_bf16_linear() != nullptr;
   for (const char* o : {"clusters", "rollouts", "agents"}) {
     if (args.has(o) && !interaction) {
       throw UsageError{std::string("--") + o + ": only for the W-ref and W-large workloads"};
     }
   }
-  opt.prediction.clusters =
-      static_cast<int>(args.get_int("clusters", opt.prediction.clusters, 1, 64));
-  opt.prediction.rollouts =
-      static_cast<int>(args.get_int("rollouts", opt.prediction.rollouts, 1, 256));
+  apply_planner_args(args, &opt);  // the workload's options, then the flags
+  const bool bf16_active = opt.prediction.precision == Precision::kBf16 && interaction &&
+                           opt.method != Method::kTrackingOnly &&
+                           engine::find_bf16_linear() != nullptr;
   const int agents = static_cast<int>(args.get_int("agents", 0, 1, 64));
   if (args.has("agents")) {
     std::string why;
     if (!set_workload_agents(w, agents, &why)) throw UsageError{why};
   }
-  opt.mppi.samples = static_cast<int>(args.get_int("samples", opt.mppi.samples, 1, 65536));
-  opt.mppi.steps = static_cast<int>(args.get_int("steps", 40, 1, 400));
-  opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
   const int cycles = static_cast<int>(args.get_int("cycles", 100, 1, 1000000));
   const int warmup = static_cast<int>(args.get_int("warmup", 5, 0, 1000000));
   const int threads = opt.execution.threads > 0

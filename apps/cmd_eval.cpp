@@ -59,11 +59,9 @@ against each method (McNemar, Wilcoxon, Holm; docs/evaluation.md).
   --jobs N           episodes at a time (default: all cores)
   --no-logs          do not keep the episode logs
   --no-shadow        do not run the unconditioned (b1) shadow beside ours
-  --samples M --clusters C --rollouts B --model FILE --budget-ms X --risk-exact
-  --fp32 --w-soft W --w-hard W --risk-threshold P --sigma S --ood-sigma-scale S
-  --no-range-check --no-ood-worst-case --ood-stop-fraction F --risk-mc
-                     planner settings (defaults as `aimppi run`); --threads
-                     sets the planner threads per episode (default 1)
+  planner options    as `aimppi run` (below); --threads sets the planner
+                     threads per episode (default 1); eval.json records the
+                     ones that make two evaluations differ
   --json             print summary.json instead of the tables
 )";
 
@@ -135,7 +133,7 @@ std::string format_duration(double seconds) {
 
 int eval(const Args& args) {
   if (args.flag("help")) {
-    std::cout << kEvalHelp;
+    std::cout << kEvalHelp << planner_options_help();
     return 0;
   }
   std::vector<std::string> known = {"out",       "scenarios", "methods", "runs",

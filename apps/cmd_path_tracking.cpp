@@ -11,6 +11,7 @@
 
 #include "aimppi/aimppi.hpp"
 #include "commands.hpp"
+#include "planner_args.hpp"
 
 namespace aimppi::cli {
 
@@ -57,8 +58,6 @@ must converge onto it and follow it at the target speed.
   --duration S      simulated seconds (default 20)
   --offset M        initial lateral offset (default 2 m)
   --speed V         target speed (default 8 m/s)
-  --samples M       MPPI samples (default 1024)
-  --threads T       planner threads (default: all cores)
   --plot FILE       write a PNG of the episode
   --json            one JSON object on standard output
 
@@ -71,15 +70,20 @@ The second form runs one closed-loop simulator episode; its options
 
 int run_path_tracking(const Args& args) {
   if (args.flag("help")) {
-    std::cout << kRunHelp;
+    std::cout << kRunHelp << planner_options_help();
     return 0;
   }
-  args.reject_unknown(
-      {"scenario", "seed", "plot", "json", "duration", "offset", "samples", "threads", "speed"});
-  PlannerOptions opt;
-  opt.mppi.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0, 1LL << 62));
-  opt.mppi.samples = static_cast<int>(args.get_int("samples", 1024, 1, 65536));
-  opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
+  std::vector<std::string> known = {"scenario", "seed",   "plot", "json",
+                                    "duration", "offset", "speed"};
+  known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
+  args.reject_unknown(known);
+  // Path tracking unless --method says otherwise; --seed is the planner's.
+  PlannerOptions opt = planner_options(args, "tracking");
+  if (args.has("seed") && args.has("mppi.seed"))
+    throw UsageError{"--seed and --mppi.seed: choose one"};
+  if (!args.has("mppi.seed")) {
+    opt.mppi.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0, 1LL << 62));
+  }
   const double duration = args.get_double("duration", 20.0, 0.1, 600.0);
   const double offset = args.get_double("offset", 2.0, -10.0, 10.0);
   const double target_speed = args.get_double("speed", 8.0, 0.0, 30.0);

@@ -42,28 +42,6 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
                     the family's defaults
   --log FILE        write the episode log (.npz, numpy.load reads it)
   --plot FILE       render the episode to a PNG (python/aimppi_tools)
-  --method NAME     planner method: ours (default), b1, b2, b3, b4, tracking
-  --model FILE      predictor weights (default: models/garpm.safetensors)
-  --samples M --clusters C --rollouts B --threads T --budget-ms X
-                    planner sizes (defaults 1024, 8, 16, all cores, no budget)
-  --risk-exact      disk probability by quadrature per component, not the table
-  --risk-mc         collision probability by Monte Carlo draws from the
-                    mixtures (RiskEstimator::kMonteCarlo), not the exact disk
-  --fp32            float32 predictor products (default: bf16 operands where
-                    the CPU has AVX512_BF16)
-  --w-soft W --w-hard W --risk-threshold P --sigma S
-                    risk cost weights, hard-penalty threshold and mixture
-                    spread (defaults 100, 1000, 0.1, 0.6 m; RiskOptions)
-  --ood-sigma-scale S
-                    mixture spread factor of the agents outside the model's
-                    training ranges (default 3; docs/planner.md)
-  --no-range-check  do not check scenes against the model's training ranges
-  --no-ood-worst-case
-                    do not score the flagged agents on their constant-velocity
-                    paths as well (default: scored; docs/planner.md)
-  --ood-stop-fraction F
-                    samples drawn around a stop when agents are flagged
-                    (default 0 = never; docs/planner.md)
   --json            one JSON object on standard output
 )";
 
@@ -71,7 +49,7 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
 
 int run_scenario(const Args& args) {
   if (args.flag("help")) {
-    std::cout << kRunScenarioHelp;
+    std::cout << kRunScenarioHelp << planner_options_help();
     return 0;
   }
   std::vector<std::string> known = {"scenario", "policy", "seed", "coop",  "plot",

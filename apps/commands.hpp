@@ -24,5 +24,7 @@ int eval_compare(const Args& args);
 int panel(const Args& args);
 // `aimppi replay`: the counterfactual replay of one situation.
 int replay(const Args& args);
+// `aimppi options`: the planner's option table (--json: with the defaults).
+int options(const Args& args);
 
 }  // namespace aimppi::cli

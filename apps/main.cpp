@@ -2,9 +2,11 @@
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "aimppi/version.hpp"
 #include "commands.hpp"
+#include "planner_args.hpp"
 
 namespace {
 
@@ -34,6 +36,8 @@ commands:
             cooperativeness of one agent, from the same state (aimppi replay --help)
   score-set the predictor's scoring situations: probing situations replayed
             under an assertive and a passive plan (aimppi score-set --help)
+  options   the planner's options: defaults, bounds, units, flags
+              --json            as JSON (aimppi options --help)
   help      this text
 
 common options:
@@ -61,10 +65,9 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    const Args args =
-        Args::parse(argc, argv, 2,
-                    {"json", "help", "quiet", "no-logs", "no-shadow", "risk-exact", "bf16", "fp32",
-                     "no-range-check", "no-ood-worst-case", "risk-mc"});
+    std::vector<std::string> switches = {"json", "help", "quiet", "no-logs", "no-shadow"};
+    switches.insert(switches.end(), planner_switch_names().begin(), planner_switch_names().end());
+    const Args args = Args::parse(argc, argv, 2, switches);
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");
       return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);
@@ -76,6 +79,7 @@ int main(int argc, char** argv) {
     if (cmd == "panel") return panel(args);
     if (cmd == "replay") return replay(args);
     if (cmd == "score-set") return score_set(args);
+    if (cmd == "options") return options(args);
     std::cerr << "aimppi: unknown command '" << cmd << "' (see aimppi --help)\n";
     return 2;
   } catch (const UsageError& e) {

@@ -3,29 +3,33 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "aimppi/option_fields.hpp"
+
 namespace aimppi::cli {
 
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& planner_option_names() {
-  static const std::vector<std::string> names = {"method",
-                                                 "model",
-                                                 "samples",
-                                                 "clusters",
-                                                 "rollouts",
-                                                 "threads",
-                                                 "budget-ms",
-                                                 "risk-exact",
-                                                 "fp32",
-                                                 "w-soft",
-                                                 "w-hard",
-                                                 "risk-threshold",
-                                                 "sigma",
-                                                 "ood-sigma-scale",
-                                                 "no-range-check",
-                                                 "no-ood-worst-case",
-                                                 "ood-stop-fraction",
-                                                 "risk-mc"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const OptionField& f : option_fields()) {
+      n.push_back(f.name());
+      if (f.flag != nullptr && f.name() != f.flag) n.push_back(f.flag);
+      for (const OptionSwitch& s : f.switches) n.push_back(s.flag);
+    }
+    return n;
+  }();
+  return names;
+}
+
+const std::vector<std::string>& planner_switch_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const OptionField& f : option_fields()) {
+      for (const OptionSwitch& s : f.switches) n.push_back(s.flag);
+    }
+    return n;
+  }();
   return names;
 }
 
@@ -41,41 +45,64 @@ std::string default_model_path() {
   return (fs::path(AIMPPI_SOURCE_DIR) / "models" / "garpm.safetensors").string();
 }
 
+namespace {
+
+void set_from_text(const OptionField& f, const std::string& flag, const std::string& text,
+                   PlannerOptions* options) {
+  OptionValue v;
+  Status s = parse_option(f, text, &v);
+  if (s) s = set_option(f, v, options);
+  if (!s) throw UsageError{"--" + flag + ": " + std::string(s.message())};
+}
+
+}  // namespace
+
+void apply_planner_args(const Args& args, PlannerOptions* options) {
+  for (const OptionField& f : option_fields()) {
+    // At most one way of saying a field.
+    std::vector<std::string> given;
+    const std::string name = f.name();
+    if (args.has(name)) given.push_back(name);
+    if (f.flag != nullptr && name != f.flag && args.has(f.flag)) given.push_back(f.flag);
+    for (const OptionSwitch& s : f.switches) {
+      if (args.flag(s.flag)) given.push_back(s.flag);
+    }
+    if (given.size() > 1) {
+      throw UsageError{"--" + given[0] + " and --" + given[1] + " set " + name + ": choose one"};
+    }
+    if (given.empty()) continue;
+    const std::string& flag = given[0];
+    std::string text;
+    for (const OptionSwitch& s : f.switches) {
+      if (flag == s.flag) text = s.value;
+    }
+    if (text.empty()) text = args.get_string(flag, "");
+    set_from_text(f, flag, text, options);
+  }
+}
+
 PlannerOptions planner_options(const Args& args, const std::string& default_method) {
   PlannerOptions opt;
-  const std::string method = args.get_string("method", default_method);
-  if (!parse_method(method, &opt.method)) {
-    throw UsageError{"--method = '" + method + "': must be tracking, ours, b1, b2, b3 or b4"};
-  }
-  opt.prediction.model_path = args.get_string("model", default_model_path());
-  opt.mppi.samples = static_cast<int>(args.get_int("samples", opt.mppi.samples, 1, 65536));
-  opt.prediction.clusters =
-      static_cast<int>(args.get_int("clusters", opt.prediction.clusters, 1, 64));
-  opt.prediction.rollouts =
-      static_cast<int>(args.get_int("rollouts", opt.prediction.rollouts, 1, 256));
-  opt.execution.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
-  opt.budget.cycle_ms = args.get_double("budget-ms", 0.0, 0.0, 10000.0);
-  // The 20-node quadrature per mixture component instead of the table.
-  if (args.flag("risk-exact")) opt.risk.tabulated = false;
-  // Agent positions drawn from the mixtures instead of the exact disk
-  // probability (the checked alternative, for the evaluation's ablation).
-  if (args.flag("risk-mc")) opt.risk.estimator = RiskEstimator::kMonteCarlo;
-  // The risk cost (paper eq. 13) and the mixture components' spread.
-  opt.risk.w_soft = args.get_double("w-soft", opt.risk.w_soft, 0.0, 1e9);
-  opt.risk.w_hard = args.get_double("w-hard", opt.risk.w_hard, 0.0, 1e9);
-  opt.risk.threshold = args.get_double("risk-threshold", opt.risk.threshold, 1e-6, 1.0 - 1e-6);
-  opt.risk.sigma = args.get_double("sigma", opt.risk.sigma, 0.011, 20.0);
-  // Outside the model's training ranges (docs/planner.md): the widening of
-  // the flagged agents' mixtures, or no check at all.
-  opt.risk.ood_sigma_scale =
-      args.get_double("ood-sigma-scale", opt.risk.ood_sigma_scale, 1.0, 20.0);
-  if (args.flag("no-range-check")) opt.prediction.check_ranges = false;
-  if (args.flag("no-ood-worst-case")) opt.risk.ood_worst_case = false;
-  opt.mppi.ood_stop_fraction =
-      args.get_double("ood-stop-fraction", opt.mppi.ood_stop_fraction, 0.0, 0.5);
-  // float32 predictor products even where bf16 ones would run.
-  if (args.flag("fp32")) opt.prediction.precision = Precision::kFloat32;
+  opt.prediction.model_path = default_model_path();
+  set_from_text(*find_option("method"), "method", default_method, &opt);
+  apply_planner_args(args, &opt);
   return opt;
+}
+
+std::string planner_options_help() {
+  std::string out = "planner options (defaults and bounds: aimppi options):\n";
+  for (const OptionField& f : option_fields()) {
+    std::string left;
+    if (f.flag != nullptr) left = "--" + std::string(f.flag) + " X";
+    for (const OptionSwitch& s : f.switches) {
+      left += (left.empty() ? "--" : ", --") + std::string(s.flag);
+    }
+    if (left.empty()) continue;
+    left.resize(std::max<std::size_t>(left.size() + 1, 24), ' ');
+    out += "  " + left + f.name() + ": " + f.help + "\n";
+  }
+  out += "  --GROUP.MEMBER X        any other field of the table (--mppi.steps 40)\n";
+  return out;
 }
 
 }  // namespace aimppi::cli

@@ -57,6 +57,7 @@ SamplerOptions wref() {
   o.groups = 8;
   o.rollouts = 16;
   o.max_agents = 9;
+  o.max_map_segments = 256;
   o.history_steps = 2;
   o.future_steps = 8;
   o.top_k = 8;

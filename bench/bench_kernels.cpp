@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "aimppi/time_grid.hpp"
 #include "kernels/kernels.hpp"
 
 namespace {
@@ -137,7 +138,8 @@ struct Workload {
   }
 
   int n;
-  aimppi::kernels::BicycleParams bicycle;
+  aimppi::kernels::BicycleParams bicycle =
+      aimppi::kernels::bicycle_params(aimppi::VehicleParams(), aimppi::kPredictorDt);
   float init[5] = {0.0f, 0.0f, 0.0f, 10.0f, 0.0f};
   Route route;
   AlignedFloats noise_a, noise_r, accel, rate;

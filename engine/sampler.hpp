@@ -49,18 +49,20 @@ namespace aimppi::engine {
 
 enum class EgoMode : std::uint8_t { kForced = 0, kFree = 1 };
 
+// The planner fills these from PredictionOptions (planner/interaction.cpp);
+// the initialisers are the smallest valid call, not the planner's defaults.
 struct SamplerOptions {
-  int groups = 8;              // rollout groups (the planner's clusters), >= 1
-  int rollouts = 16;           // rollouts per group, >= 1
-  int max_agents = 9;          // agents per call including the ego, >= 1
-  int max_map_segments = 256;  // >= 0
-  int history_steps = 2;       // h, token steps of history, >= 1
-  int future_steps = 8;        // K, token steps sampled, >= 1
-  int top_k = 8;               // candidates per draw; 0 = whole vocabulary
-  float temperature = 1.0f;    // > 0
-  bool greedy = false;         // take the most likely token instead of sampling
+  int groups = 1;            // rollout groups (the planner's clusters), >= 1
+  int rollouts = 1;          // rollouts per group, >= 1
+  int max_agents = 1;        // agents per call including the ego, >= 1
+  int max_map_segments = 0;  // >= 0
+  int history_steps = 1;     // h, token steps of history, >= 1
+  int future_steps = 1;      // K, token steps sampled, >= 1
+  int top_k = 0;             // candidates per draw; 0 = whole vocabulary
+  float temperature = 1.0f;  // > 0
+  bool greedy = false;       // take the most likely token instead of sampling
   EgoMode ego = EgoMode::kForced;
-  int workers = 2;             // workspaces = groups computed at once, in [1, 64]
+  int workers = 1;             // workspaces = groups computed at once, in [1, 64]
   std::string isa;             // dense kernels: "" best, "baseline", "avx2", "avx512"
   bool bf16 = false;           // bf16 products with the avx512 kernels on AVX512_BF16 CPUs
   bool record_logits = false;  // keep every step's logits in the output (tests)

@@ -17,18 +17,31 @@
 #include <string_view>
 #include <vector>
 
+#include "aimppi/dynamics.hpp"
+
 namespace aimppi::kernels {
 
-// Limits of the kinematic bicycle, float copies of aimppi::VehicleParams.
+// Limits of the kinematic bicycle, float copies of aimppi::VehicleParams
+// made by bicycle_params() (the defaults live there, not here).
 struct BicycleParams {
-  float dt = 0.1f;
-  float wheelbase = 2.9f;
-  float max_steering = 0.6f;
-  float max_steering_rate = 0.7f;
-  float max_accel = 3.0f;
-  float max_decel = 6.0f;  // magnitude
-  float max_speed = 30.0f;
+  float dt = 0.0f;  // s
+  float wheelbase = 0.0f;
+  float max_steering = 0.0f;
+  float max_steering_rate = 0.0f;
+  float max_accel = 0.0f;
+  float max_decel = 0.0f;  // magnitude
+  float max_speed = 0.0f;
 };
+
+inline BicycleParams bicycle_params(const VehicleParams& v, double dt) {
+  return {static_cast<float>(dt),
+          static_cast<float>(v.wheelbase),
+          static_cast<float>(v.max_steering),
+          static_cast<float>(v.max_steering_rate),
+          static_cast<float>(v.max_accel),
+          static_cast<float>(v.max_decel),
+          static_cast<float>(v.max_speed)};
+}
 
 // State rows of a block: each array holds (steps + 1) rows of `stride` floats.
 struct StateRows {
@@ -105,10 +118,10 @@ struct RiskGeometry {
   int agent_circles = 3;
   float agent_offsets[kMaxCircles] = {};
   float agent_radius = 1.2f;
-  // m, isotropic position std of every mixture component. Double: the
-  // table's b = R / sigma is formed from it in double (a float sigma alone
-  // would move b by up to b * 6e-8).
-  double sigma = 0.5;
+  // m, isotropic position std of every mixture component (the planner sets
+  // RiskOptions::sigma). Double: the table's b = R / sigma is formed from it
+  // in double (a float sigma alone would move b by up to b * 6e-8).
+  double sigma = 1.0;
   // Optional table of the disk probability at b = R / sigma over the rim
   // offset t = a - b (units of sigma): table[table_rim + j] = P(b + j /
   // table_inv_step, b) for integer j, linearly interpolated; t below the

@@ -3,22 +3,19 @@
 #include <algorithm>
 #include <cmath>
 
-#include "planner/validate.hpp"
+#include "aimppi/option_fields.hpp"
 
 namespace aimppi {
 
 Status VehicleParams::validate() const {
-  using detail::check_range;
-  Status s;
-  if (!(s = check_range("vehicle.wheelbase", wheelbase, 0.5, 20.0))) return s;
-  if (!(s = check_range("vehicle.length", length, 0.5, 30.0))) return s;
-  if (!(s = check_range("vehicle.width", width, 0.3, 5.0))) return s;
-  if (!(s = check_range("vehicle.rear_overhang", rear_overhang, 0.0, length))) return s;
-  if (!(s = check_range("vehicle.max_steering", max_steering, 0.01, 1.5))) return s;
-  if (!(s = check_range("vehicle.max_steering_rate", max_steering_rate, 0.01, 10.0))) return s;
-  if (!(s = check_range("vehicle.max_accel", max_accel, 0.01, 20.0))) return s;
-  if (!(s = check_range("vehicle.max_decel", max_decel, 0.01, 20.0))) return s;
-  if (!(s = check_range("vehicle.max_speed", max_speed, 0.1, 100.0))) return s;
+  PlannerOptions o;
+  o.vehicle = *this;
+  if (Status s = check_group(o, "vehicle"); !s) return s;
+  if (rear_overhang > length) {
+    return Status::format(StatusCode::kInvalidOption,
+                          "vehicle.rear_overhang = %g: must be <= vehicle.length = %g",
+                          rear_overhang, length);
+  }
   return Status::ok();
 }
 

@@ -12,10 +12,7 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
   opt_ = options;
   kernels_ = &kernels;
   const auto& v = options.vehicle;
-  bike_ = {static_cast<float>(options.mppi.dt), static_cast<float>(v.wheelbase),
-           static_cast<float>(v.max_steering),  static_cast<float>(v.max_steering_rate),
-           static_cast<float>(v.max_accel),     static_cast<float>(v.max_decel),
-           static_cast<float>(v.max_speed)};
+  bike_ = kernels::bicycle_params(v, options.mppi.dt);
   samples_ = options.mppi.samples;
   steps_ = options.mppi.steps;
   stride_ = round_up16(samples_);

@@ -22,7 +22,8 @@
 
 namespace aimppi {
 
-// Limits and geometry of the ego vehicle. Defaults: a mid-size passenger car.
+// Limits and geometry of the ego vehicle. Defaults: a mid-size passenger car
+// (bounds: the option table, aimppi/option_fields.hpp, group "vehicle").
 struct VehicleParams {
   double wheelbase = 2.9;          // m
   double length = 4.8;             // m, bumper to bumper

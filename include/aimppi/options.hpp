@@ -1,6 +1,8 @@
 // Options of the planner, one struct per component. Defaults live here and
-// only here; every struct has validate(), which names the first violated
-// field and constraint. Options are fixed at setup (Planner construction).
+// only here; bounds and units live in the option table (aimppi/
+// option_fields.hpp; `aimppi options` prints it) and nowhere else. Every
+// struct has validate(), which names the first violated field and
+// constraint. Options are fixed at setup (Planner construction).
 #pragma once
 
 #include <cstdint>
@@ -15,12 +17,12 @@ namespace aimppi {
 
 // Sampling and update of the MPPI core.
 struct MppiOptions {
-  int samples = 1024;                    // M, control sequences per cycle, 1..65536
-  int steps = 40;                        // T, horizon steps, 1..400
-  double dt = kPredictorDt;              // s, step length, [0.001, 1]
+  int samples = 1024;                    // M, control sequences per cycle
+  int steps = 40;                        // T, horizon steps
+  double dt = kPredictorDt;              // s, step length
   double noise_accel_std = 0.5;          // m/s^2, perturbation std of acceleration
   double noise_steering_rate_std = 0.2;  // rad/s, perturbation std of steering rate
-  double temperature = 1.0;              // beta in exp(-(S - rho)/beta), > 0
+  double temperature = 1.0;              // beta in exp(-(S - rho)/beta)
   // When > 0, beta is instead chosen each cycle (bisection on log beta, 24
   // iterations, beta in [temperature * 1e-3, temperature * 1e6]) so that the
   // effective sample size 1/sum(w^2) is about this fraction of M; this keeps
@@ -32,7 +34,7 @@ struct MppiOptions {
   // is drawn around a stop - braking at fallback.decel to standstill along
   // the warm start's steering - instead of around the warm start: with the
   // perturbations alone (noise_accel_std) the samples stay near a plan that
-  // commits, and a stop is never tried. [0, 0.5]; 0 = never (default: off;
+  // commits, and a stop is never tried. 0 = never (default: off;
   // it helps where stopping is safe, before a crossing, and harms merges
   // into fast traffic, where slowing down is the myopic choice -
   // docs/evaluation.md, "Beyond the training ranges").
@@ -41,7 +43,8 @@ struct MppiOptions {
   Status validate() const;
 };
 
-// Path-tracking cost (all weights >= 0). Stage cost at every step k = 1..T:
+// Path-tracking cost (the weights' units: the option table). Stage cost at
+// every step k = 1..T:
 //   w_lateral d^2 + w_heading (1 - cos(psi - psi_ref)) + w_speed (v - v_ref)^2
 //   + w_accel a^2 + w_steering_rate r^2 + w_steering delta^2
 //   + w_accel_change (a_k - a_{k-1})^2 + w_steering_rate_change (r_k - r_{k-1})^2
@@ -60,14 +63,14 @@ struct CostOptions {
   double w_terminal_lateral = 10.0;
   double w_terminal_heading = 20.0;
   double w_terminal_speed = 2.0;
-  double path_resolution = 1.0;  // m, the route is resampled at this spacing, (0.05, 10]
+  double path_resolution = 1.0;  // m, the route is resampled at this spacing
   Status validate() const;
 };
 
 // Execution resources.
 struct ExecutionOptions {
   int threads = 0;              // worker threads of the planner's arena; 0 = all cores
-  int chunk_samples = 256;      // samples per parallel task (multiple of 16), 16..65536
+  int chunk_samples = 256;      // samples per parallel task (multiple of 16)
   int max_route_points = 4096;  // capacity of the resampled route
   Status validate() const;
 };
@@ -110,15 +113,15 @@ enum class Precision : std::uint8_t {
 
 struct PredictionOptions {
   std::string model_path;      // safetensors file of the predictor (needed unless kTrackingOnly)
-  int clusters = 8;            // C, k-means clusters of the samples, 1..64, <= mppi.samples
-  int rollouts = 16;           // B, predictor rollouts per cluster, 1..256
-  int max_agents = 8;          // nearest agents predicted (besides the ego), 1..64
-  double agent_radius = 60.0;  // m, agents farther from the ego are ignored, (0, 500]
-  int max_map_segments = 256;  // nearest map segments given to the predictor, 1..4096
-  double map_radius = 80.0;    // m, lanes are segmented within this distance, (0, 1000]
-  int top_k = 8;               // top-K sampling (0 = whole vocabulary), 0..4096
-  double temperature = 1.0;    // sampling temperature, (0, 100]
-  int kmeans_iterations = 4;   // Lloyd iterations after the seeded k-means++ start, 0..100
+  int clusters = 8;            // C, k-means clusters of the samples, <= mppi.samples
+  int rollouts = 16;           // B, predictor rollouts per cluster
+  int max_agents = 8;          // nearest agents predicted (besides the ego)
+  double agent_radius = 60.0;  // m, agents farther from the ego are ignored
+  int max_map_segments = 256;  // nearest map segments given to the predictor
+  double map_radius = 80.0;    // m, lanes are segmented within this distance
+  int top_k = 8;               // top-K sampling (0 = whole vocabulary)
+  double temperature = 1.0;    // sampling temperature
+  int kmeans_iterations = 4;   // Lloyd iterations after the seeded k-means++ start
   Precision precision = Precision::kBf16;  // of the predictor's products (see Precision)
   // Compare each scene with the model file's training ranges and flag the
   // predicted agents outside them (Diagnostics::out_of_distribution,
@@ -136,19 +139,19 @@ enum class RiskEstimator : std::uint8_t {
 // Collision risk and its cost (paper eqs. 11-13). Both vehicles are unions of
 // `circles` circles along their length covering the box.
 struct RiskOptions {
-  // m, std of every mixture component, in [0.01, 20] and at least R / 200,
+  // m, std of every mixture component, at least R / 200,
   // R = ego + agent circle radius (the risk kernel's domain R / sigma <= 200,
   // checked at setup: with the default 3 circles and the shipped model's
   // 4.8 m x 2.0 m agent box, R = 2.56 m, so sigma >= 0.0128 m). Over that
   // domain the collision probability of a pair disk is within 1e-6 of the
   // exact value (kernels/kernels.hpp, RiskGeometry).
   double sigma = 0.6;
-  double w_soft = 100.0;   // cost per unit of joint collision probability per step, >= 0
-  double w_hard = 1000.0;  // cost per step whose probability exceeds `threshold`, >= 0
-  double threshold = 0.1;  // delta of the hard penalty, (0, 1)
-  int circles = 3;         // circles per vehicle, 1..4
+  double w_soft = 100.0;   // cost per unit of joint collision probability per step
+  double w_hard = 1000.0;  // cost per step whose probability exceeds `threshold`
+  double threshold = 0.1;  // delta of the hard penalty
+  int circles = 3;         // circles per vehicle
   RiskEstimator estimator = RiskEstimator::kAnalytic;
-  int mc_draws = 512;  // Monte Carlo draws per agent and step, 16..65536
+  int mc_draws = 512;  // Monte Carlo draws per agent and step
   // Analytic estimator: the disk probability from a table of the exact
   // integral built at setup (512 entries per sigma, linear interpolation,
   // error < 3e-7) instead of the 20-node quadrature per component; the
@@ -157,8 +160,8 @@ struct RiskOptions {
   // The mixture components of an agent flagged outside the training ranges
   // (prediction.check_ranges) get std sigma * ood_sigma_scale: the predictor
   // is not trusted there, so its rollouts are widened - conservative for
-  // the rollouts that pass near the ego, which then cost more. In [1, 20];
-  // sigma * ood_sigma_scale must also be <= 20 m, the bound of sigma itself
+  // the rollouts that pass near the ego, which then cost more.
+  // sigma * ood_sigma_scale must also be within the bound of sigma itself
   // (the kernel's domain R / sigma <= 200 only gets easier). 1 = no widening.
   double ood_sigma_scale = 3.0;
   // A flagged agent is also scored on its constant-velocity path (it keeps
@@ -175,7 +178,7 @@ struct RiskOptions {
 // prediction stage would not finish within it, fewer clusters are predicted
 // (at least one) and the plan is flagged as degraded.
 struct BudgetOptions {
-  double cycle_ms = 0.0;  // 0 = no budget; otherwise in (0, 10000]
+  double cycle_ms = 0.0;  // ms; 0 = no budget
   Status validate() const;
 };
 

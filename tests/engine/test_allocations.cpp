@@ -45,6 +45,10 @@ TEST(EngineAllocations, NoneAfterSetup) {
       o.groups = 3;
       o.rollouts = 8;
       o.max_agents = 9;
+      o.max_map_segments = 256;
+      o.history_steps = 2;
+      o.future_steps = 8;
+      o.workers = 2;
       o.greedy = greedy;
       o.top_k = greedy ? 0 : 8;
       o.isa = k->isa;

@@ -36,6 +36,7 @@ SamplerOptions small_options() {
   o.groups = 3;
   o.rollouts = 4;
   o.max_agents = 5;
+  o.max_map_segments = 256;
   o.history_steps = 3;
   o.future_steps = 4;
   o.top_k = 6;

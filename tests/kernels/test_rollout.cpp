@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "aimppi/time_grid.hpp"
 #include "kernels/kernel_test_support.hpp"
 #include "kernels/kernels.hpp"
 
@@ -54,7 +55,7 @@ struct Block {
 // Float rounding: states within 2e-6; effective controls within 1e-5
 // ((10.1f - 10) / 0.1f carries the 4e-7 rounding of 10.1f, / dt).
 TEST(Rollout, OneStepHandComputed) {
-  const BicycleParams p;
+  const BicycleParams p = bicycle_params(VehicleParams(), kPredictorDt);
   const float init[5] = {1.0f, 2.0f, 0.3f, 10.0f, 0.1f};
   for (const KernelTable* t : usable_kernels()) {
     for (int n : {1, 3, 16, 17}) {
@@ -91,7 +92,7 @@ struct ClampCase {
 // 0.6, speed 30), including a NaN control, which clamps to the lower bound.
 // Tolerance 1e-5 on effective controls (state rounding / dt).
 TEST(Rollout, ClampsAndEffectiveControls) {
-  const BicycleParams p;
+  const BicycleParams p = bicycle_params(VehicleParams(), kPredictorDt);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const ClampCase cases[] = {
       {"accel above max", 10.0f, 0.0f, 100.0f, 0.0f, 10.3f, 0.0f, 3.0f, 0.0f},
@@ -149,7 +150,7 @@ DoubleState step_double(const BicycleParams& p, const DoubleState& s, double a, 
 // rounding keeps positions within 1e-3 m (about 100 m travelled), heading,
 // speed and steering within 1e-4.
 TEST(Rollout, ScalarFollowsDoubleModel) {
-  const BicycleParams p;
+  const BicycleParams p = bicycle_params(VehicleParams(), kPredictorDt);
   const int n = 64, steps = 40;
   TestRng rng(2);
   Block b(n, steps, n);
@@ -183,7 +184,7 @@ TEST(Rollout, ScalarFollowsDoubleModel) {
 // bit-identical; x, y within 1e-4 m + 1e-6 relative and heading within
 // 1e-5 rad (xsimd's sincos/tan differ from libm by a few ulps per step).
 TEST(Rollout, SimdMatchesScalar) {
-  const BicycleParams p;
+  const BicycleParams p = bicycle_params(VehicleParams(), kPredictorDt);
   const float inits[][5] = {{0.0f, 0.0f, 0.0f, 0.0f, 0.0f},
                             {-50.0f, 20.0f, 3.0f, 30.0f, 0.0f},
                             {10.0f, 5.0f, -1.0f, 15.0f, 0.6f},
@@ -228,7 +229,7 @@ TEST(Rollout, SimdMatchesScalar) {
 
 // steps = 0 writes row 0 only.
 TEST(Rollout, ZeroStepsWritesInitialRow) {
-  const BicycleParams p;
+  const BicycleParams p = bicycle_params(VehicleParams(), kPredictorDt);
   const float init[5] = {1.0f, 2.0f, 3.0f, 4.0f, 0.5f};
   for (const KernelTable* t : usable_kernels()) {
     SCOPED_TRACE(t->isa);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "aimppi/time_grid.hpp"
 #include "kernels/kernel_test_support.hpp"
 #include "kernels/kernels.hpp"
 
@@ -214,7 +215,7 @@ TEST(Tracking, DegenerateWindows) {
 // 1e-4 + 1e-6 relative and 2e-5 + 1e-6 relative.
 TEST(Tracking, SimdMatchesScalar) {
   const TestPath path = testing::curved_path(400);
-  const BicycleParams bicycle;
+  const BicycleParams bicycle = bicycle_params(VehicleParams(), kPredictorDt);
   const int steps = 40;
   TestRng rng(5);
   for (const KernelTable* t : testing::simd_variants()) {
