@@ -195,7 +195,7 @@ int bench(const Args& args) {
     const auto t0 = std::chrono::steady_clock::now();
     const Plan& plan = planner.plan(w.scene);
     const auto t1 = std::chrono::steady_clock::now();
-    if (plan.fallback) {
+    if (!plan.usable()) {
       std::cerr << "aimppi bench: planner fell back: " << plan.status.message() << "\n";
       return 1;
     }

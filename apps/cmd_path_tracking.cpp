@@ -108,7 +108,7 @@ int run_path_tracking(const Args& args) {
     scene.time = c * dt;
     const Plan& plan = planner.plan(scene);
     cycle_ms.push_back(plan.diagnostics.times.total_ms);
-    if (plan.fallback) ++fallbacks;
+    if (!plan.usable()) ++fallbacks;
     scene.ego = step_bicycle(opt.vehicle, scene.ego, plan.controls[0], dt);
     states.push_back(scene.ego);
     const double lat = distance_to(scene.route.path, scene.ego.x, scene.ego.y);

@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
     b.allocations += allocs;
     b.min_agents = std::min(b.min_agents, world.agents());
     b.max_agents = std::max(b.max_agents, world.agents());
-    if (p.fallback) {
+    if (!p.usable()) {
       ++b.fallbacks;
       if (fallbacks++ == 0) first_fallback = std::string(p.status.message());
     }

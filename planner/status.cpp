@@ -1,6 +1,21 @@
+#include "aimppi/plan.hpp"
 #include "aimppi/status.hpp"
 
 namespace aimppi {
+
+std::string_view to_string(PlanOutcome outcome) {
+  switch (outcome) {
+    case PlanOutcome::kOptimised:
+      return "optimised";
+    case PlanOutcome::kOverBudget:
+      return "over_budget";
+    case PlanOutcome::kDegraded:
+      return "degraded";
+    case PlanOutcome::kFallback:
+      return "fallback";
+  }
+  return "unknown";
+}
 
 std::string_view to_string(StatusCode code) {
   switch (code) {

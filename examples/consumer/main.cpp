@@ -1,5 +1,5 @@
 // Minimal embedding of aimppi: plan once on a straight route and print the
-// first control. Exits non-zero if the plan is a fallback.
+// first control. Exits non-zero if the plan is not usable (a fallback).
 #include <aimppi/aimppi.hpp>
 #include <cstdio>
 
@@ -15,8 +15,9 @@ int main() {
   scene.ego = {0.0, 1.0, 0.0, 5.0, 0.0};  // 1 m left of the route
 
   const aimppi::Plan& plan = planner.plan(scene);
-  std::printf("aimppi %s: status %s, accel %.3f m/s^2, steering rate %.3f rad/s\n",
+  std::printf("aimppi %s: status %s, outcome %s, accel %.3f m/s^2, steering rate %.3f rad/s\n",
               aimppi::kVersionString, std::string(aimppi::to_string(plan.status.code())).c_str(),
-              plan.controls[0].accel, plan.controls[0].steering_rate);
-  return plan.fallback ? 1 : 0;
+              std::string(aimppi::to_string(plan.outcome())).c_str(), plan.controls[0].accel,
+              plan.controls[0].steering_rate);
+  return plan.usable() ? 0 : 1;
 }

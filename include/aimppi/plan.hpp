@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include "aimppi/status.hpp"
@@ -100,11 +101,24 @@ struct Diagnostics {
                                     // tracking cost (~1 % of a W-ref cycle) are not counted
 };
 
+// What became of a cycle. Separate from whether its plan can be used (as
+// Ceres separates the termination type from IsSolutionUsable()): a cycle
+// past its budget did not go as asked - its status is not ok - but its plan
+// is the optimiser's and should be followed.
+enum class PlanOutcome : std::uint8_t {
+  kOptimised = 0,  // every stage ran as configured, within the budget (status ok)
+  kOverBudget,     // optimised as configured, but past budget.cycle_ms
+  kDegraded,       // optimised with fewer clusters than configured, to keep the budget
+  kFallback,       // not optimised: the braking plan; status says why
+};
+// "optimised", "over_budget", "degraded", "fallback".
+std::string_view to_string(PlanOutcome outcome);
+
 struct Plan {
-  // ok, or what went wrong: then either fallback = true (a safe braking
-  // plan) or, for budget_exceeded, degraded = true (optimised with fewer
-  // clusters than configured) and/or over_budget = true (the cycle ran past
-  // its budget).
+  // What happened: ok, or what went wrong. Then either fallback = true (a
+  // safe braking plan) or, for budget_exceeded, degraded = true (optimised
+  // with fewer clusters than configured) and/or over_budget = true (the
+  // cycle ran past its budget).
   Status status;
   bool fallback = false;
   bool degraded = false;
@@ -115,6 +129,19 @@ struct Plan {
   std::vector<Control> controls;     // T controls, controls[0] is to be applied now
   std::vector<EgoState> trajectory;  // T + 1 states, trajectory[0] = measured state
   Diagnostics diagnostics;
+
+  // Can I use it: true when the plan is the optimiser's (ok, degraded or
+  // over budget); follow it. False for a fallback: the braking plan is still
+  // safe to apply (a stop within the vehicle's limits), but the planner did
+  // not plan, and status names why.
+  bool usable() const { return !fallback; }
+  // The one outcome of the cycle, the worst that applies.
+  PlanOutcome outcome() const {
+    if (fallback) return PlanOutcome::kFallback;
+    if (degraded) return PlanOutcome::kDegraded;
+    if (over_budget) return PlanOutcome::kOverBudget;
+    return PlanOutcome::kOptimised;
+  }
 };
 
 }  // namespace aimppi

@@ -134,6 +134,8 @@ TEST(Interaction, NoBudgetNoOverrunFlag) {
   const Plan& p = planner.plan(road.scene);
   EXPECT_TRUE(p.status.is_ok());
   EXPECT_FALSE(p.over_budget);
+  EXPECT_EQ(p.outcome(), PlanOutcome::kOptimised);
+  EXPECT_TRUE(p.usable());
 }
 
 TEST(Interaction, TinyBudgetDegradesToOneCluster) {
@@ -146,12 +148,18 @@ TEST(Interaction, TinyBudgetDegradesToOneCluster) {
   // Every cycle past the budget is flagged, degraded or not.
   EXPECT_TRUE(first.over_budget);
   EXPECT_EQ(first.status.code(), StatusCode::kBudgetExceeded);
+  // What happened (not ok) apart from whether the plan can be used (yes).
+  EXPECT_EQ(first.outcome(), PlanOutcome::kOverBudget);
+  EXPECT_TRUE(first.usable());
   EXPECT_EQ(first.diagnostics.clusters, 4);
   const Plan& p = planner.plan(road.scene);
   EXPECT_TRUE(p.degraded);
   EXPECT_TRUE(p.over_budget);
   EXPECT_FALSE(p.fallback);
   EXPECT_EQ(p.status.code(), StatusCode::kBudgetExceeded);
+  EXPECT_EQ(p.outcome(), PlanOutcome::kDegraded);
+  EXPECT_EQ(to_string(p.outcome()), "degraded");
+  EXPECT_TRUE(p.usable());
   EXPECT_EQ(p.diagnostics.clusters, 1);
 }
 

@@ -28,6 +28,8 @@ PlannerOptions small() {
 
 void expect_braking_fallback(const Plan& p, const EgoState& ego, const VehicleParams& v) {
   EXPECT_TRUE(p.fallback);
+  EXPECT_FALSE(p.usable());
+  EXPECT_EQ(p.outcome(), PlanOutcome::kFallback);
   ASSERT_FALSE(p.controls.empty());
   ASSERT_EQ(p.trajectory.size(), p.controls.size() + 1);
   for (const auto& u : p.controls) {
