@@ -78,7 +78,7 @@ struct SelectArgs {
 };
 
 struct DenseKernels {
-  const char* isa;  // "baseline", "avx2", "avx512"
+  const char* isa;  // cpu::name(): the baseline's ("sse2" on x86-64), "avx2", "avx512"
 
   // y[n, out] (mode) x[n, in] w^T + b, w: [out, in], b: [out] or null.
   void (*linear)(const float* x, int ld_x, int n, int in, const float* w, const float* b, int out,

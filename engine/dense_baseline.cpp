@@ -9,8 +9,15 @@
 
 namespace aimppi::engine::detail {
 
+// Named as cpu::name(cpu::baseline()) names the compiler's baseline.
+#if defined(__x86_64__)
+constexpr const char* kBaselineName = "sse2";
+#else
+constexpr const char* kBaselineName = "scalar";
+#endif
+
 const DenseKernels& dense_kernels_baseline() {
-  static constexpr DenseKernels kTable = make_dense_kernels("baseline");
+  static constexpr DenseKernels kTable = make_dense_kernels(kBaselineName);
   return kTable;
 }
 

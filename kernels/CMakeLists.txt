@@ -10,6 +10,7 @@ set(_sources
   scalar_disk.cpp
   scalar_risk.cpp
   scalar_table.cpp
+  cpu_features.cpp
   dispatch.cpp)
 
 set(_isa_defs "")

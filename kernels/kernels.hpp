@@ -153,7 +153,7 @@ struct WeightsSummary {
 };
 
 struct KernelTable {
-  const char* isa;  // "scalar", "sse2", "avx2", "avx512bw"
+  const char* isa;  // cpu::name(): "scalar", "sse2", "avx2", "avx512"
 
   // Standard normal pairs from Philox4x32-10 (Random123), keyed by
   // key = {seed low, seed high}, counter = {step, first_sample + i, cycle low,
@@ -231,7 +231,7 @@ const KernelTable& scalar_kernels();
 // The best variant compiled in and supported by this CPU (chosen once).
 const KernelTable& best_kernels();
 
-// A variant by name ("scalar", "sse2", "avx2", "avx512bw"), or nullptr when it
+// A variant by name (cpu::name(): "scalar", "sse2", "avx2", "avx512"), or nullptr when it
 // is not compiled in or this CPU lacks the instructions.
 const KernelTable* find_kernels(std::string_view isa);
 

@@ -7,7 +7,7 @@
 namespace aimppi::kernels::detail {
 
 const KernelTable& simd_kernels_sse2();
-const KernelTable& simd_kernels_avx2();      // xsimd::fma3<xsimd::avx2>
-const KernelTable& simd_kernels_avx512bw();  // also uses AVX-512 F, CD, DQ, VL
+const KernelTable& simd_kernels_avx2();    // xsimd::fma3<xsimd::avx2>
+const KernelTable& simd_kernels_avx512();  // xsimd::avx512bw: AVX-512 F, CD, DQ, BW, VL
 
 }  // namespace aimppi::kernels::detail

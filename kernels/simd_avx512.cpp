@@ -1,4 +1,4 @@
-// The avx512bw KernelTable (xsimd::avx512bw); this file alone is compiled with the
+// The avx512 KernelTable (xsimd::avx512bw); this file alone is compiled with the
 // matching ISA flags (kernels/CMakeLists.txt).
 // GCC 12 reports the deliberate self-initialisation inside _mm512_undefined_*
 // (avx512fintrin.h) as uninitialised use once inlined (GCC bug 105593).
@@ -19,8 +19,8 @@
 
 namespace aimppi::kernels::detail {
 
-const KernelTable& simd_kernels_avx512bw() {
-  static constexpr KernelTable kTable = make_simd_table<xsimd::avx512bw>("avx512bw");
+const KernelTable& simd_kernels_avx512() {
+  static constexpr KernelTable kTable = make_simd_table<xsimd::avx512bw>("avx512");
   return kTable;
 }
 

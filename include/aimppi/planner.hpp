@@ -50,7 +50,8 @@ class Planner {
   // Busy (nothing done) while another thread runs plan() or reset().
   Status reset();
 
-  // Name of the SIMD instruction set the kernels dispatched to, e.g. "avx512bw".
+  // Name of the SIMD instruction set the kernels dispatched to, e.g. "avx512"
+  // (kernels/cpu_features.hpp).
   const char* kernel_isa() const;
 
  private:

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/dense.hpp"
+#include "kernels/cpu_features.hpp"
 
 namespace aimppi::engine {
 namespace {
@@ -301,9 +302,9 @@ INSTANTIATE_TEST_SUITE_P(Isa, Dense, ::testing::ValuesIn(usable_dense_kernels())
                          });
 
 TEST(DenseDispatch, FindsVariants) {
-  EXPECT_NE(find_dense_kernels("baseline"), nullptr);
+  EXPECT_NE(find_dense_kernels(cpu::name(cpu::baseline())), nullptr);
   EXPECT_EQ(find_dense_kernels("nonsense"), nullptr);
-  EXPECT_STREQ(usable_dense_kernels().front()->isa, "baseline");
+  EXPECT_EQ(usable_dense_kernels().front()->isa, cpu::name(cpu::baseline()));
   EXPECT_EQ(&best_dense_kernels(), usable_dense_kernels().back());
 }
 
