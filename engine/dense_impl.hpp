@@ -713,9 +713,15 @@ void select_impl(const SelectArgs& a) {
 }
 
 constexpr DenseKernels make_dense_kernels(const char* isa) {
-  return DenseKernels{isa,         &linear_impl,      &layer_norm_impl,       &attention_impl,
-                      &gate_impl,  &edge_encode_impl, &squared_distance_impl, &nearest_impl,
-                      &select_impl};
+  return DenseKernels{.isa = isa,
+                      .linear = &linear_impl,
+                      .layer_norm = &layer_norm_impl,
+                      .attention = &attention_impl,
+                      .gate = &gate_impl,
+                      .edge_encode = &edge_encode_impl,
+                      .squared_distance = &squared_distance_impl,
+                      .nearest = &nearest_impl,
+                      .select = &select_impl};
 }
 
 }  // namespace

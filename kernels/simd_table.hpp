@@ -16,15 +16,15 @@ namespace aimppi::kernels::detail {
 template <class A>
 constexpr KernelTable make_simd_table(const char* isa) {
   return KernelTable{
-      isa,
-      &simd_gaussian_noise<A>,
-      &simd_rollout<A>,
-      &simd_polyline_distance<A>,
-      &simd_tracking_cost<A>,
-      &simd_importance_weights<A>,
-      &simd_weighted_sum<A>,
-      &simd_disk_probability<A>,
-      &simd_mixture_risk<A>,
+      .isa = isa,
+      .gaussian_noise = &simd_gaussian_noise<A>,
+      .rollout = &simd_rollout<A>,
+      .polyline_distance = &simd_polyline_distance<A>,
+      .tracking_cost = &simd_tracking_cost<A>,
+      .importance_weights = &simd_importance_weights<A>,
+      .weighted_sum = &simd_weighted_sum<A>,
+      .disk_probability = &simd_disk_probability<A>,
+      .mixture_risk = &simd_mixture_risk<A>,
   };
 }
 

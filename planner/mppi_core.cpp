@@ -20,18 +20,18 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
   chunks_ = (samples_ + chunk_ - 1) / chunk_;
 
   nominal_accel_.assign(steps_, 0.0f);
-  nominal_steer_.assign(steps_, 0.0f);
+  nominal_steering_rate_.assign(steps_, 0.0f);
   stop_accel_.assign(steps_, 0.0f);
   stop_first_ = samples_;
   const std::size_t ctrl = static_cast<std::size_t>(steps_) * stride_;
   const std::size_t state = static_cast<std::size_t>(steps_ + 1) * stride_;
   accel_.assign(ctrl, 0.0f);
-  steer_.assign(ctrl, 0.0f);
+  steering_rate_.assign(ctrl, 0.0f);
   for (auto* b : {&x_, &y_, &heading_, &speed_, &steering_}) b->assign(state, 0.0f);
   for (auto* b : {&tracking_, &speed_cost_, &effort_, &terminal_, &total_, &weights_, &scratch_})
     b->assign(stride_, 0.0f);
   best_accel_.assign(steps_, 0.0f);
-  best_steer_.assign(steps_, 0.0f);
+  best_steering_rate_.assign(steps_, 0.0f);
   for (auto* b : {&bx_, &by_, &bh_, &bv_, &bd_}) b->assign(steps_ + 1, 0.0f);
   path_.setup(options.execution.max_route_points);
   reset();
@@ -39,14 +39,14 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
 
 void MppiCore::reset() {
   std::fill(nominal_accel_.begin(), nominal_accel_.end(), 0.0f);
-  std::fill(nominal_steer_.begin(), nominal_steer_.end(), 0.0f);
-  prev_accel_ = prev_steer_ = 0.0f;
+  std::fill(nominal_steering_rate_.begin(), nominal_steering_rate_.end(), 0.0f);
+  prev_accel_ = prev_steering_rate_ = 0.0f;
   cycle_ = 0;
 }
 
 void MppiCore::set_warm_start(const float* accel, const float* steering_rate) {
   std::copy(accel, accel + steps_, nominal_accel_.begin());
-  std::copy(steering_rate, steering_rate + steps_, nominal_steer_.begin());
+  std::copy(steering_rate, steering_rate + steps_, nominal_steering_rate_.begin());
 }
 
 Status MppiCore::prepare(const Scene& scene) {
@@ -102,8 +102,9 @@ void MppiCore::draw_stop_samples() {
 }
 
 SampleView MppiCore::view() const {
-  return {x_.data(),     y_.data(),     heading_.data(), speed_.data(), steering_.data(),
-          accel_.data(), steer_.data(), samples_,        steps_,        stride_};
+  return {x_.data(),        y_.data(),     heading_.data(),       speed_.data(),
+          steering_.data(), accel_.data(), steering_rate_.data(), samples_,
+          steps_,           stride_};
 }
 
 kernels::TrackingParams MppiCore::tracking_params() const {
@@ -122,7 +123,7 @@ kernels::TrackingParams MppiCore::tracking_params() const {
   p.w_terminal_speed = static_cast<float>(c.w_terminal_speed);
   p.target_speed = target_speed_;
   p.prev_accel = prev_accel_;
-  p.prev_steering_rate = prev_steer_;
+  p.prev_steering_rate = prev_steering_rate_;
   p.s_init = static_cast<float>(path_.ego_s());
   p.resolution = static_cast<float>(path_.resolution());
   p.window_back = 2;
@@ -140,10 +141,10 @@ void MppiCore::run_chunk(int c) {
   const float sr = static_cast<float>(opt_.mppi.noise_steering_rate_std);
   for (int t = 0; t < steps_; ++t) {
     float* a = row(accel_, t) + first;
-    float* r = row(steer_, t) + first;
+    float* r = row(steering_rate_, t) + first;
     k.gaussian_noise(opt_.mppi.seed, cycle_, static_cast<std::uint32_t>(t),
                      static_cast<std::uint32_t>(first), n, a, r, nullptr, nullptr);
-    const float na = nominal_accel_[t], nr = nominal_steer_[t];
+    const float na = nominal_accel_[t], nr = nominal_steering_rate_[t];
     const int stop_from = std::clamp(stop_first_ - first, 0, n);
     for (int i = 0; i < stop_from; ++i) {
       a[i] = na + sa * a[i];
@@ -161,10 +162,11 @@ void MppiCore::run_chunk(int c) {
   }
   kernels::StateRows st{x_.data() + first, y_.data() + first, heading_.data() + first,
                         speed_.data() + first, steering_.data() + first};
-  k.rollout(bike_, init_, accel_.data() + first, steer_.data() + first, st, n, steps_, stride_);
+  k.rollout(bike_, init_, accel_.data() + first, steering_rate_.data() + first, st, n, steps_,
+            stride_);
   const kernels::ConstStateRows cst{st.x, st.y, st.heading, st.speed, st.steering};
   k.tracking_cost(tracking_params(), path_.view(), cst, accel_.data() + first,
-                  steer_.data() + first, n, steps_, stride_, scratch_.data() + first,
+                  steering_rate_.data() + first, n, steps_, stride_, scratch_.data() + first,
                   {tracking_.data() + first, speed_cost_.data() + first, effort_.data() + first,
                    terminal_.data() + first});
   for (int i = first; i < first + n; ++i) {
@@ -201,20 +203,21 @@ void MppiCore::finalize(Plan& plan, const float* risk) {
   }
   const kernels::WeightsSummary ws = compute_weights();
   k.weighted_sum(weights_.data(), accel_.data(), samples_, steps_, stride_, best_accel_.data());
-  k.weighted_sum(weights_.data(), steer_.data(), samples_, steps_, stride_, best_steer_.data());
+  k.weighted_sum(weights_.data(), steering_rate_.data(), samples_, steps_, stride_,
+                 best_steering_rate_.data());
 
   // Score the chosen sequence with the same kernels (one-sample block).
   kernels::StateRows bst{bx_.data(), by_.data(), bh_.data(), bv_.data(), bd_.data()};
-  k.rollout(bike_, init_, best_accel_.data(), best_steer_.data(), bst, 1, steps_, 1);
+  k.rollout(bike_, init_, best_accel_.data(), best_steering_rate_.data(), bst, 1, steps_, 1);
   float tr = 0, sp = 0, ef = 0, te = 0;
   k.tracking_cost(tracking_params(), path_.view(),
                   {bx_.data(), by_.data(), bh_.data(), bv_.data(), bd_.data()}, best_accel_.data(),
-                  best_steer_.data(), 1, steps_, 1, scratch_.data(), {&tr, &sp, &ef, &te});
+                  best_steering_rate_.data(), 1, steps_, 1, scratch_.data(), {&tr, &sp, &ef, &te});
 
   // The plan: the chosen controls applied to the measured state in double.
   plan.trajectory[0] = ego_;
   for (int t = 0; t < steps_; ++t) {
-    Control u{best_accel_[t], best_steer_[t]}, eff;
+    Control u{best_accel_[t], best_steering_rate_[t]}, eff;
     plan.trajectory[t + 1] = step_bicycle(opt_.vehicle, plan.trajectory[t], u, opt_.mppi.dt, &eff);
     plan.controls[t] = eff;
   }
@@ -240,12 +243,12 @@ void MppiCore::finalize(Plan& plan, const float* risk) {
   // Warm start: shift by one step, repeat the last control.
   for (int t = 0; t + 1 < steps_; ++t) {
     nominal_accel_[t] = best_accel_[t + 1];
-    nominal_steer_[t] = best_steer_[t + 1];
+    nominal_steering_rate_[t] = best_steering_rate_[t + 1];
   }
   nominal_accel_[steps_ - 1] = best_accel_[steps_ - 1];
-  nominal_steer_[steps_ - 1] = best_steer_[steps_ - 1];
+  nominal_steering_rate_[steps_ - 1] = best_steering_rate_[steps_ - 1];
   prev_accel_ = static_cast<float>(plan.controls[0].accel);
-  prev_steer_ = static_cast<float>(plan.controls[0].steering_rate);
+  prev_steering_rate_ = static_cast<float>(plan.controls[0].steering_rate);
   ++cycle_;
 }
 

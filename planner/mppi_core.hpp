@@ -62,12 +62,12 @@ class MppiCore {
 
   // Read access to the last cycle, for tests and diagnostics.
   float warm_start_accel(int k) const { return nominal_accel_[k]; }
-  float warm_start_steering_rate(int k) const { return nominal_steer_[k]; }
+  float warm_start_steering_rate(int k) const { return nominal_steering_rate_[k]; }
   float sample_accel(int k, int i) const {
     return accel_[static_cast<std::size_t>(k) * stride_ + i];
   }
   float sample_steering_rate(int k, int i) const {
-    return steer_[static_cast<std::size_t>(k) * stride_ + i];
+    return steering_rate_[static_cast<std::size_t>(k) * stride_ + i];
   }
   float sample_cost(int i) const { return total_[i]; }
   float sample_weight(int i) const { return weights_[i]; }
@@ -87,12 +87,12 @@ class MppiCore {
   int samples_ = 0, steps_ = 0, stride_ = 0, chunk_ = 0, chunks_ = 0;
 
   // Warm start (nominal control sequence) and last applied control.
-  AlignedVector<float> nominal_accel_, nominal_steer_;
+  AlignedVector<float> nominal_accel_, nominal_steering_rate_;
   // The stop some samples are drawn around (MppiOptions::ood_stop_fraction):
   // samples [stop_first_, samples_) this cycle, none when stop_first_ = samples_.
   AlignedVector<float> stop_accel_;
   int stop_first_ = 0;
-  float prev_accel_ = 0.0f, prev_steer_ = 0.0f;
+  float prev_accel_ = 0.0f, prev_steering_rate_ = 0.0f;
   std::uint64_t cycle_ = 0;
   double temperature_ = 1.0;  // beta used by the last update
 
@@ -103,12 +103,12 @@ class MppiCore {
   RoutePath path_;
 
   // Sample buffers, rows layout [k * stride + i].
-  AlignedVector<float> accel_, steer_;                       // T rows: perturbed, then effective
+  AlignedVector<float> accel_, steering_rate_;               // T rows: perturbed, then effective
   AlignedVector<float> x_, y_, heading_, speed_, steering_;  // T + 1 rows
   AlignedVector<float> tracking_, speed_cost_, effort_, terminal_, total_, weights_, scratch_;
 
   // One-sample buffers to evaluate the chosen sequence with the same kernels.
-  AlignedVector<float> best_accel_, best_steer_;
+  AlignedVector<float> best_accel_, best_steering_rate_;
   AlignedVector<float> bx_, by_, bh_, bv_, bd_;
 };
 
