@@ -39,6 +39,11 @@ add_library(aimppi INTERFACE)
 add_library(aimppi::aimppi ALIAS aimppi)
 target_link_libraries(aimppi INTERFACE aimppi_graph)
 
+if(AIMPPI_BUILD_APPS OR AIMPPI_BUILD_TESTS OR AIMPPI_BUILD_BENCH)
+  # What the CLI's bench, the benchmarks and the tests share beyond the
+  # public API (bench/support/gemm_rate.hpp).
+  add_subdirectory(bench/support)
+endif()
 if(AIMPPI_BUILD_APPS)
   add_subdirectory(apps)
 endif()

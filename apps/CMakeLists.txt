@@ -2,8 +2,8 @@
 file(GLOB _app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(aimppi_cli ${_app_sources})
 set_target_properties(aimppi_cli PROPERTIES OUTPUT_NAME aimppi)
-target_link_libraries(aimppi_cli PRIVATE aimppi_graph aimppi_sim nlohmann_json::nlohmann_json TBB::tbb
-                                         Eigen3::Eigen)
+target_link_libraries(aimppi_cli PRIVATE aimppi_graph aimppi_sim aimppi_bench_support
+                                         nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_definitions(aimppi_cli PRIVATE
   AIMPPI_SOURCE_PYTHON_DIR="${PROJECT_SOURCE_DIR}/python"
   AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

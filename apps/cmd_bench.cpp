@@ -14,8 +14,8 @@
 
 #include "aimppi/aimppi.hpp"
 #include "commands.hpp"
-#include "engine/dense.hpp"
 #include "planner_args.hpp"
+#include "support/gemm_rate.hpp"
 #include "workloads.hpp"
 
 namespace aimppi::cli {
@@ -62,70 +62,6 @@ double quantile(std::vector<double> v, double q) {
   return v[i];
 }
 
-// Float matrix-product rate (GFLOP/s) of the engine's dense kernels (Eigen,
-// dispatched to the CPU's widest instruction set) at the predictor's batched
-// shape: rows = 128 rollouts x 9 agents, 64 -> 256 (the stacked
-// query/key/value/gate projection), on `threads` threads at once (each its
-// own product; the total rate), best of 5. bf16: the same product through
-// the bf16 kernel (0 when the CPU has none). One thread gives the one-core
-// rate; all threads what the cores deliver together on this machine, which
-// on a shared host can be less than threads x the one-core rate.
-double gemm_gflops(const char** isa, bool bf16 = false, int threads = 1) {
-  const engine::DenseKernels& k = engine::best_dense_kernels();
-  *isa = k.isa;
-  const int n = 1152, in = 64, out = 256;
-  const engine::Bf16LinearKernel* bk = bf16 ? engine::find_bf16_linear() : nullptr;
-  if (bf16 && bk == nullptr) return 0.0;
-  if (bk != nullptr) *isa = bk->isa;
-  struct Job {
-    std::vector<float> x, w, y;
-    std::vector<std::uint16_t> wp;
-  };
-  // More threads than cores would only time-share them.
-  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  std::vector<Job> jobs(static_cast<std::size_t>(std::clamp(threads, 1, cores)));
-  for (Job& jb : jobs) {
-    jb.x.resize(static_cast<std::size_t>(n) * in);
-    jb.w.resize(static_cast<std::size_t>(out) * in);
-    jb.y.resize(static_cast<std::size_t>(n) * out);
-    for (std::size_t i = 0; i < jb.x.size(); ++i)
-      jb.x[i] = static_cast<float>((i * 7919) % 200) * 0.01f - 1.0f;
-    for (std::size_t i = 0; i < jb.w.size(); ++i)
-      jb.w[i] = static_cast<float>((i * 104729) % 200) * 0.01f - 1.0f;
-    // The bf16 kernel on the same shape, with the weights packed once as
-    // the predictor does.
-    if (bk != nullptr) {
-      jb.wp.assign(engine::bf16_packed_elements(out, in), 0);
-      engine::pack_bf16_weights(jb.w.data(), out, in, jb.wp.data());
-    }
-  }
-  const int iters = 50;
-  auto run = [&](Job& jb) {
-    for (int i = 0; i < iters; ++i) {
-      if (bk != nullptr) {
-        bk->linear(jb.x.data(), in, n, in, jb.wp.data(), nullptr, out, jb.y.data(), out,
-                   engine::LinearMode::kSet);
-      } else {
-        k.linear(jb.x.data(), in, n, in, jb.w.data(), nullptr, out, jb.y.data(), out,
-                 engine::LinearMode::kSet);
-      }
-    }
-  };
-  double best = 0.0;
-  for (int rep = 0; rep < 5; ++rep) {
-    const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < jobs.size(); ++t) pool.emplace_back(run, std::ref(jobs[t]));
-    run(jobs[0]);
-    for (auto& th : pool) th.join();
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    best = std::max(best, 2.0 * n * in * out * iters * static_cast<double>(jobs.size()) / s / 1e9);
-  }
-  volatile float sink = jobs[0].y[0];
-  (void)sink;
-  return best;
-}
-
 // The rates of gemm_gflops measured before and after the timed cycles (the
 // best of the two: the machine's load changes within a run).
 struct Rates {
@@ -134,11 +70,11 @@ struct Rates {
   const char* bf16_isa = "";
   void measure(bool products, bool bf16, int threads) {
     if (!products) return;
-    one = std::max(one, gemm_gflops(&isa, false, 1));
-    all = std::max(all, gemm_gflops(&isa, false, threads));
+    one = std::max(one, bench_support::gemm_gflops(&isa, false, 1));
+    all = std::max(all, bench_support::gemm_gflops(&isa, false, threads));
     if (bf16) {
-      bf16_one = std::max(bf16_one, gemm_gflops(&bf16_isa, true, 1));
-      bf16_all = std::max(bf16_all, gemm_gflops(&bf16_isa, true, threads));
+      bf16_one = std::max(bf16_one, bench_support::gemm_gflops(&bf16_isa, true, 1));
+      bf16_all = std::max(bf16_all, bench_support::gemm_gflops(&bf16_isa, true, threads));
     }
   }
 };
@@ -168,7 +104,7 @@ int bench(const Args& args) {
   apply_planner_args(args, &opt);  // the workload's options, then the flags
   const bool bf16_active = opt.prediction.precision == Precision::kBf16 && interaction &&
                            opt.method != Method::kTrackingOnly &&
-                           engine::find_bf16_linear() != nullptr;
+                           bench_support::bf16_products_available();
   const int agents = static_cast<int>(args.get_int("agents", 0, 1, 64));
   if (args.has("agents")) {
     std::string why;

@@ -11,10 +11,8 @@ aimppi_warnings(bench_cycle)
 # rate and (AIMPPI_TORCH_BENCH=1) the PyTorch reference, in the same run.
 if(TARGET aimppi_engine)
   add_executable(bench_engine bench_engine.cpp)
-  target_link_libraries(bench_engine PRIVATE aimppi_engine benchmark::benchmark TBB::tbb
-                                             nlohmann_json::nlohmann_json)
-  # Synthetic scene and random-model helpers shared with tests/engine.
-  target_include_directories(bench_engine PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # Synthetic scene and random-model fixtures: bench/support (shared with tests/engine).
+  target_link_libraries(bench_engine PRIVATE aimppi_bench_support benchmark::benchmark TBB::tbb)
   target_compile_definitions(bench_engine PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   aimppi_warnings(bench_engine)
 endif()
@@ -22,8 +20,7 @@ endif()
 # The soak (docs/reliability.md): W-ref over a moving scene for memory,
 # allocations and latency drift; interposes the allocation functions to count.
 add_executable(aimppi_soak soak.cpp)
-target_link_libraries(aimppi_soak PRIVATE aimppi_graph)
-target_include_directories(aimppi_soak PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(aimppi_soak PRIVATE aimppi_graph aimppi_bench_support)
 target_compile_definitions(aimppi_soak PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 aimppi_warnings(aimppi_soak)
 if(AIMPPI_BUILD_TESTS)

@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "aimppi/aimppi.hpp"
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace {
 

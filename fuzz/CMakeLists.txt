@@ -15,7 +15,7 @@
 #   build-fuzz/fuzz/fuzz_loader -max_total_time=60 -rss_limit_mb=2048 <dir>
 add_executable(fuzz_loader_replay replay.cpp fuzz_loader.cpp)
 target_link_libraries(fuzz_loader_replay PRIVATE aimppi_engine nlohmann_json::nlohmann_json)
-target_include_directories(fuzz_loader_replay PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(fuzz_loader_replay PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/bench)
 aimppi_warnings(fuzz_loader_replay)
 add_dependencies(aimppi_test_programs fuzz_loader_replay)
 if(AIMPPI_BUILD_TESTS)
@@ -79,5 +79,5 @@ aimppi_fuzz_target(fuzz_eval_records
   LIBS nlohmann_json::nlohmann_json INCLUDES ${PROJECT_SOURCE_DIR}/apps ITERATIONS 20000)
 aimppi_fuzz_target(fuzz_npz SOURCES fuzz_npz.cpp LIBS aimppi_sim ITERATIONS 20000)
 aimppi_fuzz_target(fuzz_scene SOURCES fuzz_scene.cpp
-  LIBS aimppi_graph nlohmann_json::nlohmann_json INCLUDES ${PROJECT_SOURCE_DIR}/tests
+  LIBS aimppi_graph nlohmann_json::nlohmann_json INCLUDES ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/bench
   ITERATIONS 3000)

@@ -17,7 +17,7 @@
 #include <string>
 
 #include "aimppi/aimppi.hpp"
-#include "engine/model_writer.hpp"
+#include "support/model_writer.hpp"
 
 namespace {
 

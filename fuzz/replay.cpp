@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/model_writer.hpp"
+#include "support/model_writer.hpp"
 #include "engine/safetensors.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);

@@ -9,11 +9,11 @@
 #include <cerrno>
 #include <cstdlib>
 
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 #include "engine/dense.hpp"
-#include "engine/model_writer.hpp"
+#include "support/model_writer.hpp"
 #include "engine/sampler.hpp"
-#include "engine/scene.hpp"
+#include "support/engine_scene.hpp"
 
 using aimppi::testing::g_allocations;
 using aimppi::testing::g_counting;

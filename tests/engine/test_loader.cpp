@@ -5,7 +5,7 @@
 #include <string>
 
 #include "engine/model_weights.hpp"
-#include "engine/model_writer.hpp"
+#include "support/model_writer.hpp"
 
 namespace aimppi::engine {
 namespace {

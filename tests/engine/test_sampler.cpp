@@ -10,10 +10,10 @@
 #include <thread>
 
 #include "engine/dense.hpp"
-#include "engine/model_writer.hpp"
+#include "support/model_writer.hpp"
 #include "engine/reference_model.hpp"
 #include "engine/sampler.hpp"
-#include "engine/scene.hpp"
+#include "support/engine_scene.hpp"
 
 namespace aimppi::engine {
 namespace {

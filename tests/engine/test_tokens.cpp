@@ -5,7 +5,7 @@
 #include <numbers>
 
 #include "engine/map_tokens.hpp"
-#include "engine/model_writer.hpp"
+#include "support/model_writer.hpp"
 #include "engine/tokens.hpp"
 
 namespace aimppi::engine {

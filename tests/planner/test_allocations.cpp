@@ -10,7 +10,7 @@
 #include <cstring>
 
 #include "aimppi/aimppi.hpp"
-#include "alloc_counter.hpp"
+#include "support/alloc_counter.hpp"
 #include "planner/ranges_model.hpp"
 #include "planner/road_scene.hpp"
 
