@@ -129,50 +129,60 @@ std::string format_duration(double seconds) {
   return o.str();
 }
 
-}  // namespace
+// Everything one evaluation is made of, read from the command line.
+struct EvalSetup {
+  fs::path out;
+  std::vector<std::string> scenarios, methods;
+  std::string set_name;
+  bool drawn = false, keep_logs = true, shadow = true;
+  int runs = 0, jobs = 1;
+  std::uint64_t base_seed = 0;
+  PlannerOptions base;      // shared by every method; the method varies per task
+  nlohmann::json settings;  // what makes two evaluations the same (eval.json)
+  std::vector<Task> tasks;
+};
 
-int eval(const Args& args) {
-  if (args.flag("help")) {
-    std::cout << kEvalHelp << planner_options_help();
-    return 0;
-  }
+EvalSetup read_setup(const Args& args) {
   std::vector<std::string> known = {"out",       "scenarios", "methods", "runs",
                                     "base-seed", "jobs",      "set",     "config-dir",
                                     "no-logs",   "no-shadow", "json",    "help"};
   known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
   args.reject_unknown(known);
   if (!args.has("out")) throw UsageError{"--out DIR is required"};
-  const fs::path out = args.get_string("out", "");
-  const auto scenarios =
-      args.get_list("scenarios", {"adjacent-merge", "onramp-merge", "left-turn"});
-  const auto methods = args.get_list("methods", {"ours", "b1", "b2", "b3", "b4"});
-  const std::string set_name = args.get_string("set", "sweep");
-  if (set_name != "sweep" && set_name != "drawn") {
-    throw UsageError{"--set: '" + set_name + "' must be sweep or drawn"};
+  EvalSetup e;
+  e.out = args.get_string("out", "");
+  e.scenarios = args.get_list("scenarios", {"adjacent-merge", "onramp-merge", "left-turn"});
+  e.methods = args.get_list("methods", {"ours", "b1", "b2", "b3", "b4"});
+  e.set_name = args.get_string("set", "sweep");
+  if (e.set_name != "sweep" && e.set_name != "drawn") {
+    throw UsageError{"--set: '" + e.set_name + "' must be sweep or drawn"};
   }
-  const bool drawn = set_name == "drawn";
-  const int runs = static_cast<int>(args.get_int("runs", drawn ? 100 : 20, 1, 10000));
-  const auto base_seed = static_cast<std::uint64_t>(args.get_int(
-      "base-seed", drawn ? static_cast<long long>(sim::kDrawnBaseSeed) : 1000, 0, 1LL << 40));
+  e.drawn = e.set_name == "drawn";
+  e.runs = static_cast<int>(args.get_int("runs", e.drawn ? 100 : 20, 1, 10000));
+  e.base_seed = static_cast<std::uint64_t>(args.get_int(
+      "base-seed", e.drawn ? static_cast<long long>(sim::kDrawnBaseSeed) : 1000, 0, 1LL << 40));
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs = static_cast<int>(args.get_int("jobs", cores, 1, 256));
-  const bool keep_logs = !args.flag("no-logs");
-  const bool shadow = !args.flag("no-shadow");
-  const fs::path config_dir =
-      args.get_string("config-dir", (fs::path(AIMPPI_SOURCE_DIR) / "scenarios" / "eval").string());
-
-  // Planner settings shared by every method; the method varies per task.
-  PlannerOptions base = planner_options(args);
-  if (!args.has("threads")) base.execution.threads = 1;
-  for (const auto& m : methods) {
+  e.jobs = static_cast<int>(args.get_int("jobs", cores, 1, 256));
+  e.keep_logs = !args.flag("no-logs");
+  e.shadow = !args.flag("no-shadow");
+  e.base = planner_options(args);
+  if (!args.has("threads")) e.base.execution.threads = 1;
+  for (const auto& m : e.methods) {
     Method parsed;
     if (!parse_method(m, &parsed)) {
       throw UsageError{"--methods: '" + m + "' must be tracking, ours, b1, b2, b3 or b4"};
     }
   }
+  return e;
+}
 
-  // The tasks, and the settings that make two evaluations the same.
-  std::vector<Task> tasks;
+// The settings that make two evaluations the same (eval.json), but for the
+// scenarios' overrides, which make_tasks adds.
+nlohmann::json base_settings(const EvalSetup& e) {
+  const PlannerOptions& base = e.base;
+  const bool drawn = e.drawn, shadow = e.shadow;
+  const int runs = e.runs;
+  const std::uint64_t base_seed = e.base_seed;
   nlohmann::json settings = {
       {"runs", runs},
       {"base_seed", base_seed},
@@ -214,7 +224,20 @@ int eval(const Args& args) {
     settings["risk"]["estimator"] = "monte_carlo";
     settings["risk"]["mc_draws"] = base.risk.mc_draws;
   }
-  for (const auto& name : scenarios) {
+  return settings;
+}
+
+// The tasks: every scenario's run set (with the overrides of --config-dir)
+// x every method; e.settings gets the overrides.
+void make_tasks(const Args& args, EvalSetup& e) {
+  const fs::path config_dir =
+      args.get_string("config-dir", (fs::path(AIMPPI_SOURCE_DIR) / "scenarios" / "eval").string());
+  const bool drawn = e.drawn;
+  const int runs = e.runs;
+  const std::uint64_t base_seed = e.base_seed;
+  std::vector<Task>& tasks = e.tasks;
+  nlohmann::json settings = base_settings(e);
+  for (const auto& name : e.scenarios) {
     const auto kind = sim::parse_scenario_kind(name);
     if (!kind) throw UsageError{"--scenarios: '" + name + "' is not a simulator scenario"};
     auto set = sim::standard_runs(*kind, base_seed, runs);
@@ -247,30 +270,75 @@ int eval(const Args& args) {
     }
     settings["scenarios"][name] =
         override_text.empty() ? nlohmann::json(nullptr) : nlohmann::json::parse(override_text);
-    for (const auto& m : methods) {
+    for (const auto& m : e.methods) {
       for (int i = 0; i < runs; ++i)
         tasks.push_back({set[static_cast<std::size_t>(i)], name, m, i});
     }
   }
 
-  // Resume: the folder must hold the same settings; finished runs (valid
-  // records, eval_records.cpp) are skipped, damaged ones run again.
-  fs::create_directories(out);
-  if (keep_logs) fs::create_directories(out / "logs");
-  const std::string id = settings_id(settings);
-  std::set<std::string> done;
-  for (const auto& r : resume_folder(out.string(), settings, base_seed, std::cerr)) {
-    done.insert(task_key(r["scenario"], r["method"], r["seed"].get<std::uint64_t>()));
-  }
-  const fs::path records_file = out / "runs.jsonl";
-  std::vector<const Task*> todo;
-  for (const auto& t : tasks) {
-    if (!done.count(task_key(t.scenario, t.method, t.config.seed))) todo.push_back(&t);
-  }
-  std::cerr << "aimppi eval: " << tasks.size() << " runs, " << (tasks.size() - todo.size())
-            << " already in " << records_file.string() << ", " << todo.size() << " to run on "
-            << std::min<int>(jobs, static_cast<int>(todo.size())) << " workers\n";
+  e.settings = std::move(settings);
+}
 
+// One episode and its record (metrics, step counts, timing; "error" when it
+// could not run).
+nlohmann::json run_task(const Task& t, const EvalSetup& e, const std::string& id) {
+  const PlannerOptions& base = e.base;
+  const bool shadow = e.shadow, drawn = e.drawn, keep_logs = e.keep_logs;
+  const fs::path& out = e.out;
+  const auto start = std::chrono::steady_clock::now();
+  nlohmann::json rec = {{"scenario", t.scenario},
+                        {"method", t.method},
+                        {"run", t.run},
+                        {"seed", t.config.seed},
+                        {"coop", t.config.agents.cooperativeness.lo},
+                        {"settings_id", id}};
+  PlannerOptions opt = base;
+  parse_method(t.method, &opt.method);
+  std::unique_ptr<sim::PlannerController> controller;
+  if (shadow && opt.method == Method::kOurs) {
+    PlannerOptions sh = opt;
+    sh.method = Method::kPredictThenPlan;
+    controller = std::make_unique<sim::PlannerController>(opt, sh);
+  } else {
+    controller = std::make_unique<sim::PlannerController>(opt);
+  }
+  sim::Scenario scenario;
+  sim::EpisodeLog log;
+  Status s = sim::build_scenario(t.config, &scenario);
+  if (s && drawn && !scenario.agents.empty()) {
+    // The agents' mean c (the sweep records the run's c).
+    double c = 0.0;
+    for (const auto& a : scenario.agents) c += a.params.cooperativeness;
+    rec["coop"] = c / static_cast<double>(scenario.agents.size());
+  }
+  if (s) s = sim::run_episode(scenario, *controller, sim::RunOptions(), t.config.seed, &log);
+  if (s) {
+    const sim::Metrics m = sim::compute_metrics(scenario, log);
+    rec["metrics"] = metrics_json(m);
+    rec["fallback_steps"] = channel_stats(log, "fallback").nonzero;
+    rec["degraded_steps"] = channel_stats(log, "degraded").nonzero;
+    rec["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
+    rec["ood_steps"] = channel_stats(log, "out_of_distribution").nonzero;
+    const ChannelStats ms = channel_stats(log, "plan_ms");
+    rec["plan_ms_mean"] = ms.mean;
+    rec["plan_ms_max"] = ms.max;
+    if (keep_logs) {
+      const std::string file = t.scenario + "_" + t.method + "_" + std::to_string(t.run) + ".npz";
+      nlohmann::json extra;
+      extra["metrics"] = rec["metrics"];
+      s = sim::write_episode((out / "logs" / file).string(), scenario, log, extra.dump());
+      rec["log"] = "logs/" + file;
+    }
+  }
+  if (!s) rec["error"] = std::string(s.message());
+  rec["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return rec;
+}
+
+// Runs the tasks on e.jobs workers, appending each record to runs.jsonl as
+// it finishes; returns how many failed.
+int run_tasks(const std::vector<const Task*>& todo, const EvalSetup& e, const std::string& id,
+              const fs::path& records_file) {
   // Workers take tasks in order; records are appended (and flushed) as runs
   // finish, so the file order depends on timing but its content does not.
   // A line cut by an interruption has no newline: end it, so that the next
@@ -293,84 +361,68 @@ int eval(const Args& args) {
   auto worker = [&]() {
     for (std::size_t i = next++; i < todo.size(); i = next++) {
       const Task& t = *todo[i];
-      const auto start = std::chrono::steady_clock::now();
-      nlohmann::json rec = {{"scenario", t.scenario},
-                            {"method", t.method},
-                            {"run", t.run},
-                            {"seed", t.config.seed},
-                            {"coop", t.config.agents.cooperativeness.lo},
-                            {"settings_id", id}};
-      PlannerOptions opt = base;
-      parse_method(t.method, &opt.method);
-      std::unique_ptr<sim::PlannerController> controller;
-      if (shadow && opt.method == Method::kOurs) {
-        PlannerOptions sh = opt;
-        sh.method = Method::kPredictThenPlan;
-        controller = std::make_unique<sim::PlannerController>(opt, sh);
-      } else {
-        controller = std::make_unique<sim::PlannerController>(opt);
-      }
-      sim::Scenario scenario;
-      sim::EpisodeLog log;
-      Status s = sim::build_scenario(t.config, &scenario);
-      if (s && drawn && !scenario.agents.empty()) {
-        // The agents' mean c (the sweep records the run's c).
-        double c = 0.0;
-        for (const auto& a : scenario.agents) c += a.params.cooperativeness;
-        rec["coop"] = c / static_cast<double>(scenario.agents.size());
-      }
-      if (s) s = sim::run_episode(scenario, *controller, sim::RunOptions(), t.config.seed, &log);
-      if (s) {
-        const sim::Metrics m = sim::compute_metrics(scenario, log);
-        rec["metrics"] = metrics_json(m);
-        rec["fallback_steps"] = channel_stats(log, "fallback").nonzero;
-        rec["degraded_steps"] = channel_stats(log, "degraded").nonzero;
-        rec["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
-        rec["ood_steps"] = channel_stats(log, "out_of_distribution").nonzero;
-        const ChannelStats ms = channel_stats(log, "plan_ms");
-        rec["plan_ms_mean"] = ms.mean;
-        rec["plan_ms_max"] = ms.max;
-        if (keep_logs) {
-          const std::string file =
-              t.scenario + "_" + t.method + "_" + std::to_string(t.run) + ".npz";
-          nlohmann::json extra;
-          extra["metrics"] = rec["metrics"];
-          s = sim::write_episode((out / "logs" / file).string(), scenario, log, extra.dump());
-          rec["log"] = "logs/" + file;
-        }
-      }
-      if (!s) rec["error"] = std::string(s.message());
-      rec["wall_s"] =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const nlohmann::json rec = run_task(t, e, id);
+      const bool failed = rec.contains("error");
       std::lock_guard<std::mutex> lock(mutex);
       records << rec.dump() << "\n" << std::flush;
       ++finished;
-      failures += !s;
+      failures += failed;
       const double elapsed =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double eta =
           elapsed / static_cast<double>(finished) * static_cast<double>(todo.size() - finished);
       std::cerr << "[" << finished << "/" << todo.size() << "] " << t.scenario << " " << t.method
                 << " run " << t.run << " (c=" << rec["coop"].get<double>() << ")"
-                << (s ? "" : " FAILED: " + std::string(s.message())) << "  elapsed "
-                << format_duration(elapsed) << ", eta " << format_duration(eta) << "\n";
+                << (failed ? " FAILED: " + rec["error"].get<std::string>() : std::string())
+                << "  elapsed " << format_duration(elapsed) << ", eta " << format_duration(eta)
+                << "\n";
     }
   };
   std::vector<std::thread> pool;
-  const int workers = std::min<int>(jobs, static_cast<int>(todo.size()));
+  const int workers = std::min<int>(e.jobs, static_cast<int>(todo.size()));
   for (int w = 0; w < workers; ++w) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
-  records.close();
+  return failures;
+}
+
+}  // namespace
+
+int eval(const Args& args) {
+  if (args.flag("help")) {
+    std::cout << kEvalHelp << planner_options_help();
+    return 0;
+  }
+  EvalSetup e = read_setup(args);
+  make_tasks(args, e);
+
+  // Resume: the folder must hold the same settings; finished runs (valid
+  // records, eval_records.cpp) are skipped, damaged ones run again.
+  fs::create_directories(e.out);
+  if (e.keep_logs) fs::create_directories(e.out / "logs");
+  const std::string id = settings_id(e.settings);
+  std::set<std::string> done;
+  for (const auto& r : resume_folder(e.out.string(), e.settings, e.base_seed, std::cerr)) {
+    done.insert(task_key(r["scenario"], r["method"], r["seed"].get<std::uint64_t>()));
+  }
+  const fs::path records_file = e.out / "runs.jsonl";
+  std::vector<const Task*> todo;
+  for (const auto& t : e.tasks) {
+    if (!done.count(task_key(t.scenario, t.method, t.config.seed))) todo.push_back(&t);
+  }
+  std::cerr << "aimppi eval: " << e.tasks.size() << " runs, " << (e.tasks.size() - todo.size())
+            << " already in " << records_file.string() << ", " << todo.size() << " to run on "
+            << std::min<int>(e.jobs, static_cast<int>(todo.size())) << " workers\n";
+  const int failures = run_tasks(todo, e, id, records_file);
 
   // Tables from every record of the folder (resumed ones included).
   const std::vector<nlohmann::json> all =
-      scan_records(read_text(records_file), id, base_seed).records;
-  nlohmann::json summary = summarize_records(all, scenarios, methods, runs);
-  summary["set"] = set_name;
+      scan_records(read_text(records_file), id, e.base_seed).records;
+  nlohmann::json summary = summarize_records(all, e.scenarios, e.methods, e.runs);
+  summary["set"] = e.set_name;
   add_paired_tests(all, "ours", &summary);
   const std::string tables = format_tables(summary) + "\n" + format_paired_tables(summary);
-  std::ofstream(out / "summary.json") << summary.dump(2) << "\n";
-  std::ofstream(out / "tables.md") << tables;
+  std::ofstream(e.out / "summary.json") << summary.dump(2) << "\n";
+  std::ofstream(e.out / "tables.md") << tables;
   if (args.flag("json")) {
     std::cout << summary.dump(2) << "\n";
   } else {
