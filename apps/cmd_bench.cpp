@@ -79,6 +79,149 @@ struct Rates {
   }
 };
 
+// Timed cycles of the planner on the workload, closed loop on its own
+// plans; false (said on stderr) when the planner falls back.
+struct CycleSamples {
+  std::vector<double> ms, stage[7], flops, risk_flops, chosen_tracking, chosen_risk,
+      largest_cluster;
+};
+
+bool time_cycles(Planner& planner, Workload& w, const std::string& name, const Args& args,
+                 int agents, int warmup, int cycles, CycleSamples* out) {
+  const PlannerOptions& opt = planner.options();
+  std::vector<double>& ms = out->ms;
+  auto& stage = out->stage;
+  auto& flops = out->flops;
+  auto& risk_flops = out->risk_flops;
+  auto& chosen_tracking = out->chosen_tracking;
+  auto& chosen_risk = out->chosen_risk;
+  auto& largest_cluster = out->largest_cluster;
+  ms.reserve(cycles);
+  for (int c = 0; c < warmup + cycles; ++c) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Plan& plan = planner.plan(w.scene);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!plan.usable()) {
+      std::cerr << "aimppi bench: planner fell back: " << plan.status.message() << "\n";
+      return false;
+    }
+    if (c >= warmup) {
+      ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      const auto& t = plan.diagnostics.times;
+      const double v[7] = {t.prepare_ms, t.rollout_ms, t.cluster_ms, t.predict_ms,
+                           t.risk_ms,    t.update_ms,  t.encode_ms};
+      for (int i = 0; i < 7; ++i) stage[i].push_back(v[i]);
+      flops.push_back(plan.diagnostics.counted_flops);
+      risk_flops.push_back(plan.diagnostics.counted_risk_flops);
+      // The chosen plan's cost (for comparing plan quality with another
+      // implementation) and how evenly k-means split the samples.
+      const auto& ch = plan.diagnostics.chosen;
+      chosen_tracking.push_back(ch.tracking + ch.speed + ch.effort + ch.terminal);
+      chosen_risk.push_back(ch.risk);
+      int largest = 0;
+      for (int n : plan.diagnostics.cluster_sizes) largest = std::max(largest, n);
+      largest_cluster.push_back(static_cast<double>(largest) / opt.mppi.samples);
+    }
+    // Closed loop on the plan so that the warm start evolves as in use;
+    // start again before the road ends.
+    advance_workload(w, plan.controls[0]);
+    if (w.scene.ego.x > 150.0) {
+      const std::string model = opt.prediction.model_path;
+      Workload again;
+      make_workload(name, model, &again);
+      if (args.has("agents")) {
+        std::string why;
+        set_workload_agents(again, agents, &why);
+      }
+      w.map = std::move(again.map);
+      w.scene = std::move(again.scene);
+    }
+  }
+  return true;
+}
+
+// The interaction-aware part of the report: stage medians, counted FLOPs,
+// the matrix-product rates and the floors they give.
+void report_products(const PlannerOptions& opt, const Workload& w, const CycleSamples& cs,
+                     const Rates& rates, bool bf16_active, int threads, double median,
+                     nlohmann::json& j, std::ostringstream& t) {
+  const auto& stage = cs.stage;
+  const char* names[7] = {"prepare", "rollout", "cluster", "predict", "risk", "update", "encode"};
+  const double flop = quantile(cs.flops, 0.5);
+  const double predict_ms = quantile(stage[3], 0.5);
+  const char* gemm_isa = rates.isa;
+  const double gemm = rates.one;
+  const char* gemm_bf16_isa = rates.bf16_isa;
+  const double gemm_bf16 = rates.bf16_one;
+  const auto& largest_cluster = cs.largest_cluster;
+  const auto& risk_flops = cs.risk_flops;
+  nlohmann::json st;
+  t << "  stage medians [ms]:";
+  for (int i = 0; i < 7; ++i) {
+    st[names[i]] = quantile(stage[i], 0.5);
+    t << " " << names[i] << " " << quantile(stage[i], 0.5);
+  }
+  t << "\n";
+  j["stage_median_ms"] = st;
+  j["clusters"] = opt.prediction.clusters;
+  j["rollouts"] = opt.prediction.rollouts;
+  j["agents"] = static_cast<int>(w.scene.agents.size());
+  j["largest_cluster_share_median"] = quantile(largest_cluster, 0.5);
+  j["predictor_flops"] = flop;
+  const double rflop = quantile(risk_flops, 0.5), risk_ms = quantile(stage[4], 0.5);
+  j["risk_flops"] = rflop;
+  j["risk_gflops_per_s"] = risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0;
+  j["cycle_flops"] = flop + rflop;
+  j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
+  j["gemm_gflops_per_s_one_core"] = gemm;
+  j["gemm_isa"] = gemm_isa;
+  // The counted-FLOP floor: the cycle's FLOPs at the one-core float32
+  // product rate on every thread; with bf16 products also at the bf16
+  // rate (a lower floor than the cycle can reach: only the dense products
+  // run bf16).
+  const double floor_ms = gemm > 0 ? (flop + rflop) / (gemm * 1e9 * threads) * 1e3 : 0.0;
+  j["floor_ms"] = floor_ms;
+  j["median_over_floor"] = floor_ms > 0 ? median / floor_ms : 0.0;
+  const double floor_bf16_ms =
+      gemm_bf16 > 0 ? (flop + rflop) / (gemm_bf16 * 1e9 * threads) * 1e3 : 0.0;
+  // The same FLOPs at the rate the threads reach together (measured, not
+  // threads x one core).
+  const double floor_all_ms = rates.all > 0 ? (flop + rflop) / (rates.all * 1e9) * 1e3 : 0.0;
+  const double floor_bf16_all_ms =
+      rates.bf16_all > 0 ? (flop + rflop) / (rates.bf16_all * 1e9) * 1e3 : 0.0;
+  j["gemm_gflops_per_s_all_threads"] = rates.all;
+  j["floor_all_threads_ms"] = floor_all_ms;
+  j["median_over_floor_all_threads"] = floor_all_ms > 0 ? median / floor_all_ms : 0.0;
+  if (bf16_active) {
+    j["gemm_bf16_gflops_per_s_one_core"] = gemm_bf16;
+    j["gemm_bf16_isa"] = gemm_bf16_isa;
+    j["floor_bf16_ms"] = floor_bf16_ms;
+    j["median_over_floor_bf16"] = floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0;
+    j["gemm_bf16_gflops_per_s_all_threads"] = rates.bf16_all;
+    j["floor_bf16_all_threads_ms"] = floor_bf16_all_ms;
+    j["median_over_floor_bf16_all_threads"] =
+        floor_bf16_all_ms > 0 ? median / floor_bf16_all_ms : 0.0;
+  }
+  t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
+    << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
+    << threads << " thread(s); matrix product on one core (" << gemm_isa << "): " << gemm
+    << " GFLOP/s" << (bf16_active ? ", bf16 " + std::to_string(gemm_bf16) + " GFLOP/s" : "") << "\n"
+    << "  risk: " << rflop / 1e9 << " GFLOP counted ("
+    << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s over the stage's span)\n"
+    << "  floor (cycle FLOPs at the float32 product rate x threads): " << floor_ms
+    << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n"
+    << "  matrix product on " << threads << " thread(s) at once: " << rates.all << " GFLOP/s"
+    << (bf16_active ? ", bf16 " + std::to_string(rates.bf16_all) + " GFLOP/s" : "")
+    << "; floor at that float32 rate " << floor_all_ms << " ms, median / floor "
+    << (floor_all_ms > 0 ? median / floor_all_ms : 0.0) << "\n";
+  if (bf16_active) {
+    t << "  floor at the bf16 product rate: " << floor_bf16_ms << " ms (x threads), median / floor "
+      << (floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0) << "; at the " << threads
+      << "-thread bf16 rate " << floor_bf16_all_ms << " ms, median / floor "
+      << (floor_bf16_all_ms > 0 ? median / floor_bf16_all_ms : 0.0) << "\n";
+  }
+}
+
 }  // namespace
 
 int bench(const Args& args) {
@@ -121,63 +264,15 @@ int bench(const Args& args) {
     std::cerr << "aimppi bench: " << planner.setup_status().message() << "\n";
     return 1;
   }
-  std::vector<double> ms, stage[7], flops, risk_flops, chosen_tracking, chosen_risk,
-      largest_cluster;
-  ms.reserve(cycles);
   const bool products = opt.method != Method::kTrackingOnly;
   Rates rates;
   rates.measure(products, bf16_active, threads);
-  for (int c = 0; c < warmup + cycles; ++c) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const Plan& plan = planner.plan(w.scene);
-    const auto t1 = std::chrono::steady_clock::now();
-    if (!plan.usable()) {
-      std::cerr << "aimppi bench: planner fell back: " << plan.status.message() << "\n";
-      return 1;
-    }
-    if (c >= warmup) {
-      ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      const auto& t = plan.diagnostics.times;
-      const double v[7] = {t.prepare_ms, t.rollout_ms, t.cluster_ms, t.predict_ms,
-                           t.risk_ms,    t.update_ms,  t.encode_ms};
-      for (int i = 0; i < 7; ++i) stage[i].push_back(v[i]);
-      flops.push_back(plan.diagnostics.counted_flops);
-      risk_flops.push_back(plan.diagnostics.counted_risk_flops);
-      // The chosen plan's cost (for comparing plan quality with another
-      // implementation) and how evenly k-means split the samples.
-      const auto& ch = plan.diagnostics.chosen;
-      chosen_tracking.push_back(ch.tracking + ch.speed + ch.effort + ch.terminal);
-      chosen_risk.push_back(ch.risk);
-      int largest = 0;
-      for (int n : plan.diagnostics.cluster_sizes) largest = std::max(largest, n);
-      largest_cluster.push_back(static_cast<double>(largest) / opt.mppi.samples);
-    }
-    // Closed loop on the plan so that the warm start evolves as in use;
-    // start again before the road ends.
-    advance_workload(w, plan.controls[0]);
-    if (w.scene.ego.x > 150.0) {
-      const std::string model = opt.prediction.model_path;
-      Workload again;
-      make_workload(name, model, &again);
-      if (args.has("agents")) {
-        std::string why;
-        set_workload_agents(again, agents, &why);
-      }
-      w.map = std::move(again.map);
-      w.scene = std::move(again.scene);
-    }
-  }
+  CycleSamples cs;
+  if (!time_cycles(planner, w, name, args, agents, warmup, cycles, &cs)) return 1;
   rates.measure(products, bf16_active, threads);
-  const char* gemm_isa = rates.isa;
-  const double gemm = rates.one;
-  const char* gemm_bf16_isa = rates.bf16_isa;
-  const double gemm_bf16 = rates.bf16_one;
-  const double median = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
+  const double median = quantile(cs.ms, 0.5), p99 = quantile(cs.ms, 0.99);
   const double steps = static_cast<double>(opt.mppi.samples) * opt.mppi.steps;
   const double rate = steps / (median * 1e-3);
-  const char* names[7] = {"prepare", "rollout", "cluster", "predict", "risk", "update", "encode"};
-  const double flop = quantile(flops, 0.5);
-  const double predict_ms = quantile(stage[3], 0.5);
 
   nlohmann::json j;
   j["workload"] = name;
@@ -193,8 +288,8 @@ int bench(const Args& args) {
   j["p99_ms"] = p99;
   j["rollout_steps_per_s"] = rate;
   j["rollout_steps_per_s_per_core"] = rate / threads;
-  j["chosen_tracking_median"] = quantile(chosen_tracking, 0.5);
-  j["chosen_risk_median"] = quantile(chosen_risk, 0.5);
+  j["chosen_tracking_median"] = quantile(cs.chosen_tracking, 0.5);
+  j["chosen_risk_median"] = quantile(cs.chosen_risk, 0.5);
   std::ostringstream t;
   t << "workload " << name << " (" << to_string(opt.method) << "): " << opt.mppi.samples
     << " samples x " << opt.mppi.steps << " steps, " << threads << " thread(s), kernels "
@@ -203,73 +298,7 @@ int bench(const Args& args) {
   if (opt.method == Method::kTrackingOnly) {
     t << "  " << rate / 1e6 << " M rollout-steps/s (" << rate / threads / 1e6 << " M per core)\n";
   } else {
-    nlohmann::json st;
-    t << "  stage medians [ms]:";
-    for (int i = 0; i < 7; ++i) {
-      st[names[i]] = quantile(stage[i], 0.5);
-      t << " " << names[i] << " " << quantile(stage[i], 0.5);
-    }
-    t << "\n";
-    j["stage_median_ms"] = st;
-    j["clusters"] = opt.prediction.clusters;
-    j["rollouts"] = opt.prediction.rollouts;
-    j["agents"] = static_cast<int>(w.scene.agents.size());
-    j["largest_cluster_share_median"] = quantile(largest_cluster, 0.5);
-    j["predictor_flops"] = flop;
-    const double rflop = quantile(risk_flops, 0.5), risk_ms = quantile(stage[4], 0.5);
-    j["risk_flops"] = rflop;
-    j["risk_gflops_per_s"] = risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0;
-    j["cycle_flops"] = flop + rflop;
-    j["predictor_gflops_per_s"] = predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0;
-    j["gemm_gflops_per_s_one_core"] = gemm;
-    j["gemm_isa"] = gemm_isa;
-    // The counted-FLOP floor: the cycle's FLOPs at the one-core float32
-    // product rate on every thread; with bf16 products also at the bf16
-    // rate (a lower floor than the cycle can reach: only the dense products
-    // run bf16).
-    const double floor_ms = gemm > 0 ? (flop + rflop) / (gemm * 1e9 * threads) * 1e3 : 0.0;
-    j["floor_ms"] = floor_ms;
-    j["median_over_floor"] = floor_ms > 0 ? median / floor_ms : 0.0;
-    const double floor_bf16_ms =
-        gemm_bf16 > 0 ? (flop + rflop) / (gemm_bf16 * 1e9 * threads) * 1e3 : 0.0;
-    // The same FLOPs at the rate the threads reach together (measured, not
-    // threads x one core).
-    const double floor_all_ms = rates.all > 0 ? (flop + rflop) / (rates.all * 1e9) * 1e3 : 0.0;
-    const double floor_bf16_all_ms =
-        rates.bf16_all > 0 ? (flop + rflop) / (rates.bf16_all * 1e9) * 1e3 : 0.0;
-    j["gemm_gflops_per_s_all_threads"] = rates.all;
-    j["floor_all_threads_ms"] = floor_all_ms;
-    j["median_over_floor_all_threads"] = floor_all_ms > 0 ? median / floor_all_ms : 0.0;
-    if (bf16_active) {
-      j["gemm_bf16_gflops_per_s_one_core"] = gemm_bf16;
-      j["gemm_bf16_isa"] = gemm_bf16_isa;
-      j["floor_bf16_ms"] = floor_bf16_ms;
-      j["median_over_floor_bf16"] = floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0;
-      j["gemm_bf16_gflops_per_s_all_threads"] = rates.bf16_all;
-      j["floor_bf16_all_threads_ms"] = floor_bf16_all_ms;
-      j["median_over_floor_bf16_all_threads"] =
-          floor_bf16_all_ms > 0 ? median / floor_bf16_all_ms : 0.0;
-    }
-    t << "  predictor: " << flop / 1e9 << " GFLOP counted, "
-      << (predict_ms > 0 ? flop / (predict_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s achieved over "
-      << threads << " thread(s); matrix product on one core (" << gemm_isa << "): " << gemm
-      << " GFLOP/s" << (bf16_active ? ", bf16 " + std::to_string(gemm_bf16) + " GFLOP/s" : "")
-      << "\n"
-      << "  risk: " << rflop / 1e9 << " GFLOP counted ("
-      << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s over the stage's span)\n"
-      << "  floor (cycle FLOPs at the float32 product rate x threads): " << floor_ms
-      << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n"
-      << "  matrix product on " << threads << " thread(s) at once: " << rates.all << " GFLOP/s"
-      << (bf16_active ? ", bf16 " + std::to_string(rates.bf16_all) + " GFLOP/s" : "")
-      << "; floor at that float32 rate " << floor_all_ms << " ms, median / floor "
-      << (floor_all_ms > 0 ? median / floor_all_ms : 0.0) << "\n";
-    if (bf16_active) {
-      t << "  floor at the bf16 product rate: " << floor_bf16_ms
-        << " ms (x threads), median / floor " << (floor_bf16_ms > 0 ? median / floor_bf16_ms : 0.0)
-        << "; at the " << threads << "-thread bf16 rate " << floor_bf16_all_ms
-        << " ms, median / floor " << (floor_bf16_all_ms > 0 ? median / floor_bf16_all_ms : 0.0)
-        << "\n";
-    }
+    report_products(opt, w, cs, rates, bf16_active, threads, median, j, t);
   }
   emit(args, j, t.str());
   return 0;
