@@ -107,17 +107,56 @@ bool conflict_cleared(const Scenario& sc, const EgoState& s) {
   return false;
 }
 
-Status run_episode(const Scenario& sc, EgoController& controller, const RunOptions& options,
-                   std::uint64_t seed, EpisodeLog* out) {
-  if (Status s = options.validate(); !s) return s;
-  const Map map = sc.road.to_map();
+namespace {
+
+// The state of one running episode (run_episode): set up by start(), then
+// per step k record() (the state at k, collision and task checks, the end),
+// act() (the ego's observation and control), decide() (the agents' choices
+// from the state at k) and advance() (everyone to k + 1).
+struct Episode {
+  const Scenario& sc;
+  EgoController& controller;
+  const RunOptions& options;
+  Map map;  // the controller's task points into it: the episode must not move
+  int n = 0;
+  std::vector<const SimLane*> lanes;
+  EpisodeLog log;
+  std::vector<AgentParams> params;  // in effect (after interventions)
+  std::size_t channels = 0, plan_points = 0;
+  std::vector<AgentState> agents;
+  EgoState ego;
+  int max_steps = 0, hold_steps = 0, post_steps = 0, post_collision_steps = 0, history = 0;
+  std::vector<AgentTrack> tracks;
+  std::vector<VehicleSnapshot> others;
+  std::vector<double> s_history, v_history;  // K*N: each agent's arc length and speed per step
+  std::vector<AgentDecision> decisions;
+  int in_lane_run = 0;
+  int done_detected = -1;
+  Box eb;     // the ego's box at k
+  Control u;  // the ego's control at k
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  Episode(const Scenario& s, EgoController& c, const RunOptions& o)
+      : sc(s), controller(c), options(o) {}
+  Episode(const Episode&) = delete;
+  Episode& operator=(const Episode&) = delete;
+
+  Status start(std::uint64_t seed);
+  bool record(int k);  // true: the episode ended at k
+  Status act(int k);
+  void decide(int k);
+  Status advance(int k);
+};
+
+Status Episode::start(std::uint64_t seed) {
+  map = sc.road.to_map();
   const EgoTask task = make_ego_task(sc, &sc.road, &map);
   if (Status s = controller.reset(task, seed); !s) {
     return Status::format(s.code(), "controller '%s': %s", controller.name().c_str(),
                           std::string(s.message()).c_str());
   }
-  const int n = static_cast<int>(sc.agents.size());
-  std::vector<const SimLane*> lanes(n);
+  n = static_cast<int>(sc.agents.size());
+  lanes.assign(n, nullptr);
   for (int i = 0; i < n; ++i) {
     lanes[i] = sc.road.find(sc.agents[i].lane_id);
     if (lanes[i] == nullptr) {
@@ -126,7 +165,6 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
     }
   }
 
-  EpisodeLog log;
   log.config = sc.config;
   log.policy = controller.name();
   log.policy_json = controller.describe_json();
@@ -137,7 +175,7 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
     log.agent_ids.push_back(a.id);
     log.agent_params.push_back(a.params);
   }
-  std::vector<AgentParams> params = log.agent_params;  // in effect (after interventions)
+  params = log.agent_params;  // in effect (after interventions)
   for (const auto& o : options.coop_overrides) {
     const bool known = std::any_of(sc.agents.begin(), sc.agents.end(),
                                    [&](const AgentSpec& a) { return a.id == o.agent_id; });
@@ -149,203 +187,220 @@ Status run_episode(const Scenario& sc, EgoController& controller, const RunOptio
   log.coop_overrides = options.coop_overrides;
   log.report_channels = controller.report_channels();
   log.plan_points = controller.plan_points();
-  const std::size_t channels = log.report_channels.size();
-  const std::size_t plan_points = static_cast<std::size_t>(std::max(log.plan_points, 0));
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+  channels = log.report_channels.size();
+  plan_points = static_cast<std::size_t>(std::max(log.plan_points, 0));
 
-  std::vector<AgentState> agents(n);
+  agents.assign(n, AgentState{});
   for (int i = 0; i < n; ++i) {
     agents[i] = AgentState{};
     agents[i].s = sc.agents[i].s0;
     agents[i].v = sc.agents[i].v0;
   }
-  EgoState ego = sc.ego_start;
+  ego = sc.ego_start;
 
-  const int max_steps = static_cast<int>(std::llround(sc.config.time_limit / kDt));
-  const int hold_steps = static_cast<int>(std::llround(options.merge_hold_time / kDt));
-  const int post_steps = static_cast<int>(std::llround(options.post_task_time / kDt));
-  const int post_collision_steps =
-      static_cast<int>(std::llround(options.post_collision_time / kDt));
-  const int history = static_cast<int>(std::llround(options.history_time / kDt)) + 1;
+  max_steps = static_cast<int>(std::llround(sc.config.time_limit / kDt));
+  hold_steps = static_cast<int>(std::llround(options.merge_hold_time / kDt));
+  post_steps = static_cast<int>(std::llround(options.post_task_time / kDt));
+  post_collision_steps = static_cast<int>(std::llround(options.post_collision_time / kDt));
+  history = static_cast<int>(std::llround(options.history_time / kDt)) + 1;
 
-  std::vector<AgentTrack> tracks(n);
+  tracks.assign(n, AgentTrack{});
   for (int i = 0; i < n; ++i) {
     tracks[i].id = sc.agents[i].id;
     tracks[i].length = sc.agents[i].params.length;
     tracks[i].width = sc.agents[i].params.width;
   }
-  std::vector<VehicleSnapshot> others;
-  std::vector<double> s_history, v_history;  // K*N: each agent's arc length and speed per step
-  std::vector<AgentDecision> decisions(n);
-  int in_lane_run = 0;
-  int done_detected = -1;
+  decisions.assign(n, AgentDecision{});
+  return Status::ok();
+}
 
-  for (int k = 0;; ++k) {
-    // Record the state at k.
-    log.time.push_back(k * kDt);
-    log.ego.push_back(ego);
-    for (int i = 0; i < n; ++i) {
-      log.agents.push_back(agent_pose(*lanes[i], agents[i]));
-      s_history.push_back(agents[i].s);
-      v_history.push_back(agents[i].v);
-    }
-    log.num_steps = k + 1;
+bool Episode::record(int k) {
+  // Record the state at k.
+  log.time.push_back(k * kDt);
+  log.ego.push_back(ego);
+  for (int i = 0; i < n; ++i) {
+    log.agents.push_back(agent_pose(*lanes[i], agents[i]));
+    s_history.push_back(agents[i].s);
+    v_history.push_back(agents[i].v);
+  }
+  log.num_steps = k + 1;
 
-    // Collision at k?
-    const Box eb = ego_box(sc.vehicle, ego);
-    for (int i = 0; i < n && log.collision_step < 0; ++i) {
-      const AgentPose& p = log.agent(k, i);
-      if (boxes_overlap(eb, Box{p.x, p.y, p.heading, sc.agents[i].params.length,
-                                sc.agents[i].params.width})) {
-        log.collision_step = k;
-        log.collision_with = sc.agents[i].id;
-      }
-    }
-    for (std::size_t b = 0; b < sc.barriers.size() && log.collision_step < 0; ++b) {
-      if (boxes_overlap(eb, sc.barriers[b])) {
-        log.collision_step = k;
-        log.collision_with = kBarrierId0 - static_cast<std::int32_t>(b);
-      }
-    }
-    // Task done at k?
-    if (log.task_step < 0) {
-      if (sc.task == TaskKind::kTurn) {
-        if (turn_cleared(sc, ego)) log.task_step = k, done_detected = k;
-      } else {
-        in_lane_run = in_target_lane(sc, ego) ? in_lane_run + 1 : 0;
-        if (in_lane_run > hold_steps) {
-          log.task_step = k - hold_steps;
-          done_detected = k;
-        }
-      }
-    }
-    const bool stop_collision =
-        log.collision_step >= 0 && k >= log.collision_step + post_collision_steps;
-    const bool stop_done = done_detected >= 0 && k >= done_detected + post_steps;
-    const bool stop_time = k >= max_steps;
-    if (stop_collision || stop_done || stop_time) {
-      log.termination = log.collision_step >= 0 ? Termination::kCollision
-                        : stop_done             ? Termination::kTaskDone
-                                                : Termination::kTimeLimit;
-      log.control.push_back(Control{});
-      log.reports.insert(log.reports.end(), channels, nan);
-      log.plans.insert(log.plans.end(), plan_points, Point2{nan, nan});
-      const EgoView last = ego_view(sc, log, k, 0);
-      for (int i = 0; i < n; ++i) {
-        log.agent_mode.push_back(static_cast<std::uint8_t>(agents[i].mode));  // no new decision
-        log.agent_cue.push_back(intent_cue(*lanes[i], sc.config.model, last, sc.agents[i].conflict,
-                                           agents[i].s, 0.5 * params[i].length));
-      }
-      break;
-    }
-
-    // Observation: tracks of the last `history` steps, back-extrapolated at
-    // constant velocity before t = 0.
-    for (int i = 0; i < n; ++i) {
-      auto& h = tracks[i].history;
-      h.clear();
-      for (int j = history - 1; j >= 0; --j) {
-        const int step = k - j;
-        if (step >= 0) {
-          h.push_back(log.agent(step, i));
-        } else {
-          AgentPose p = log.agent(0, i);
-          const double back = step * kDt;  // negative time
-          p.x += p.speed * std::cos(p.heading) * back;
-          p.y += p.speed * std::sin(p.heading) * back;
-          h.push_back(p);
-        }
-      }
-    }
-    Observation obs;
-    obs.step = k;
-    obs.time = k * kDt;
-    obs.ego = ego;
-    obs.agents = &tracks;
-    Control u;
-    ControllerReport report;
-    if (Status s = controller.act(obs, &u, &report); !s) {
-      return Status::format(s.code(), "controller '%s' at t = %.1f s: %s",
-                            controller.name().c_str(), obs.time, std::string(s.message()).c_str());
-    }
-    if (!std::isfinite(u.accel) || !std::isfinite(u.steering_rate)) {
-      return Status::format(StatusCode::kInvalidInput,
-                            "controller '%s' at t = %.1f s: non-finite control (%g, %g)",
-                            controller.name().c_str(), obs.time, u.accel, u.steering_rate);
-    }
-    if (report.values.size() != channels) {
-      return Status::format(StatusCode::kInternal,
-                            "controller '%s': reported %zu values for %zu channels",
-                            controller.name().c_str(), report.values.size(), channels);
-    }
-    log.reports.insert(log.reports.end(), report.values.begin(), report.values.end());
-    for (std::size_t p = 0; p < plan_points; ++p) {
-      log.plans.push_back(p < report.plan.size() ? report.plan[p] : Point2{nan, nan});
-    }
-
-    // Agents decide from the state at k (after this step's interventions).
-    for (const auto& o : options.coop_overrides) {
-      if (o.step != k) continue;
-      for (int i = 0; i < n; ++i) {
-        if (sc.agents[i].id == o.agent_id) params[i].cooperativeness = o.cooperativeness;
-      }
-    }
-    others.clear();
-    for (int i = 0; i < n; ++i) {
-      const AgentPose& p = log.agent(k, i);
-      others.push_back(
-          {sc.agents[i].id,
-           Box{p.x, p.y, p.heading, sc.agents[i].params.length, sc.agents[i].params.width},
-           p.speed});
-    }
-    for (std::size_t b = 0; b < sc.barriers.size(); ++b) {
-      others.push_back({kBarrierId0 - static_cast<std::int32_t>(b), sc.barriers[b], 0.0});
-    }
-    EgoPerception perceived;
-    perceived.now = VehicleSnapshot{0, eb, ego.speed};
-    perceived.view = ego_view(sc, log, k, 0);
-    for (int i = 0; i < n; ++i) {
-      const AgentParams& ap = params[i];
-      const int delay = static_cast<int>(std::llround(ap.intent_reaction_time / kDt));
-      const std::size_t then = static_cast<std::size_t>(std::max(k - delay, 0));
-      perceived.seen = ego_view(sc, log, k, delay);
-      perceived.self_s_seen = s_history[then * n + i];
-      perceived.self_v_seen = v_history[then * n + i];
-      decisions[i] = decide_agent(*lanes[i], ap, agents[i], sc.config.model, others,
-                                  sc.agents[i].id, &perceived, sc.agents[i].conflict, kDt);
-      log.agent_mode.push_back(static_cast<std::uint8_t>(decisions[i].mode));
-      log.agent_cue.push_back(intent_cue(*lanes[i], sc.config.model, perceived.view,
-                                         sc.agents[i].conflict, agents[i].s, 0.5 * ap.length));
-    }
-
-    // Everyone moves to k+1.
-    Control applied;
-    ego = step_bicycle(sc.vehicle, ego, u, kDt, &applied);
-    if (!is_finite(ego)) {
-      return Status::format(StatusCode::kInternal, "ego state became non-finite at t = %.1f s",
-                            (k + 1) * kDt);
-    }
-    log.control.push_back(applied);
-    for (int i = 0; i < n; ++i) {
-      AgentState& st = agents[i];
-      const double a = decisions[i].accel;
-      const double v1 = st.v + a * kDt;
-      if (v1 < 0.0) {
-        st.s += a < 0.0 ? st.v * st.v / (-2.0 * a) : 0.0;  // stops within the step
-        st.a = -st.v / kDt;
-        st.v = 0.0;
-      } else {
-        st.s += 0.5 * (st.v + v1) * kDt;
-        st.a = a;
-        st.v = v1;
-      }
-      st.mode = decisions[i].mode;
-      st.ego_ahead_steps = decisions[i].ego_ahead_steps;
-      st.cue_off_steps = decisions[i].cue_off_steps;
-      st.yielding = decisions[i].yielding;
+  // Collision at k?
+  eb = ego_box(sc.vehicle, ego);
+  for (int i = 0; i < n && log.collision_step < 0; ++i) {
+    const AgentPose& p = log.agent(k, i);
+    if (boxes_overlap(
+            eb, Box{p.x, p.y, p.heading, sc.agents[i].params.length, sc.agents[i].params.width})) {
+      log.collision_step = k;
+      log.collision_with = sc.agents[i].id;
     }
   }
-  *out = std::move(log);
+  for (std::size_t b = 0; b < sc.barriers.size() && log.collision_step < 0; ++b) {
+    if (boxes_overlap(eb, sc.barriers[b])) {
+      log.collision_step = k;
+      log.collision_with = kBarrierId0 - static_cast<std::int32_t>(b);
+    }
+  }
+  // Task done at k?
+  if (log.task_step < 0) {
+    if (sc.task == TaskKind::kTurn) {
+      if (turn_cleared(sc, ego)) log.task_step = k, done_detected = k;
+    } else {
+      in_lane_run = in_target_lane(sc, ego) ? in_lane_run + 1 : 0;
+      if (in_lane_run > hold_steps) {
+        log.task_step = k - hold_steps;
+        done_detected = k;
+      }
+    }
+  }
+  const bool stop_collision =
+      log.collision_step >= 0 && k >= log.collision_step + post_collision_steps;
+  const bool stop_done = done_detected >= 0 && k >= done_detected + post_steps;
+  const bool stop_time = k >= max_steps;
+  if (stop_collision || stop_done || stop_time) {
+    log.termination = log.collision_step >= 0 ? Termination::kCollision
+                      : stop_done             ? Termination::kTaskDone
+                                              : Termination::kTimeLimit;
+    log.control.push_back(Control{});
+    log.reports.insert(log.reports.end(), channels, nan);
+    log.plans.insert(log.plans.end(), plan_points, Point2{nan, nan});
+    const EgoView last = ego_view(sc, log, k, 0);
+    for (int i = 0; i < n; ++i) {
+      log.agent_mode.push_back(static_cast<std::uint8_t>(agents[i].mode));  // no new decision
+      log.agent_cue.push_back(intent_cue(*lanes[i], sc.config.model, last, sc.agents[i].conflict,
+                                         agents[i].s, 0.5 * params[i].length));
+    }
+    return true;
+  }
+  return false;
+}
+
+Status Episode::act(int k) {
+  // Observation: tracks of the last `history` steps, back-extrapolated at
+  // constant velocity before t = 0.
+  for (int i = 0; i < n; ++i) {
+    auto& h = tracks[i].history;
+    h.clear();
+    for (int j = history - 1; j >= 0; --j) {
+      const int step = k - j;
+      if (step >= 0) {
+        h.push_back(log.agent(step, i));
+      } else {
+        AgentPose p = log.agent(0, i);
+        const double back = step * kDt;  // negative time
+        p.x += p.speed * std::cos(p.heading) * back;
+        p.y += p.speed * std::sin(p.heading) * back;
+        h.push_back(p);
+      }
+    }
+  }
+  Observation obs;
+  obs.step = k;
+  obs.time = k * kDt;
+  obs.ego = ego;
+  obs.agents = &tracks;
+  ControllerReport report;
+  if (Status s = controller.act(obs, &u, &report); !s) {
+    return Status::format(s.code(), "controller '%s' at t = %.1f s: %s", controller.name().c_str(),
+                          obs.time, std::string(s.message()).c_str());
+  }
+  if (!std::isfinite(u.accel) || !std::isfinite(u.steering_rate)) {
+    return Status::format(StatusCode::kInvalidInput,
+                          "controller '%s' at t = %.1f s: non-finite control (%g, %g)",
+                          controller.name().c_str(), obs.time, u.accel, u.steering_rate);
+  }
+  if (report.values.size() != channels) {
+    return Status::format(StatusCode::kInternal,
+                          "controller '%s': reported %zu values for %zu channels",
+                          controller.name().c_str(), report.values.size(), channels);
+  }
+  log.reports.insert(log.reports.end(), report.values.begin(), report.values.end());
+  for (std::size_t p = 0; p < plan_points; ++p) {
+    log.plans.push_back(p < report.plan.size() ? report.plan[p] : Point2{nan, nan});
+  }
+  return Status::ok();
+}
+
+void Episode::decide(int k) {
+  // Agents decide from the state at k (after this step's interventions).
+  for (const auto& o : options.coop_overrides) {
+    if (o.step != k) continue;
+    for (int i = 0; i < n; ++i) {
+      if (sc.agents[i].id == o.agent_id) params[i].cooperativeness = o.cooperativeness;
+    }
+  }
+  others.clear();
+  for (int i = 0; i < n; ++i) {
+    const AgentPose& p = log.agent(k, i);
+    others.push_back(
+        {sc.agents[i].id,
+         Box{p.x, p.y, p.heading, sc.agents[i].params.length, sc.agents[i].params.width}, p.speed});
+  }
+  for (std::size_t b = 0; b < sc.barriers.size(); ++b) {
+    others.push_back({kBarrierId0 - static_cast<std::int32_t>(b), sc.barriers[b], 0.0});
+  }
+  EgoPerception perceived;
+  perceived.now = VehicleSnapshot{0, eb, ego.speed};
+  perceived.view = ego_view(sc, log, k, 0);
+  for (int i = 0; i < n; ++i) {
+    const AgentParams& ap = params[i];
+    const int delay = static_cast<int>(std::llround(ap.intent_reaction_time / kDt));
+    const std::size_t then = static_cast<std::size_t>(std::max(k - delay, 0));
+    perceived.seen = ego_view(sc, log, k, delay);
+    perceived.self_s_seen = s_history[then * n + i];
+    perceived.self_v_seen = v_history[then * n + i];
+    decisions[i] = decide_agent(*lanes[i], ap, agents[i], sc.config.model, others, sc.agents[i].id,
+                                &perceived, sc.agents[i].conflict, kDt);
+    log.agent_mode.push_back(static_cast<std::uint8_t>(decisions[i].mode));
+    log.agent_cue.push_back(intent_cue(*lanes[i], sc.config.model, perceived.view,
+                                       sc.agents[i].conflict, agents[i].s, 0.5 * ap.length));
+  }
+}
+
+Status Episode::advance(int k) {
+  // Everyone moves to k+1.
+  Control applied;
+  ego = step_bicycle(sc.vehicle, ego, u, kDt, &applied);
+  if (!is_finite(ego)) {
+    return Status::format(StatusCode::kInternal, "ego state became non-finite at t = %.1f s",
+                          (k + 1) * kDt);
+  }
+  log.control.push_back(applied);
+  for (int i = 0; i < n; ++i) {
+    AgentState& st = agents[i];
+    const double a = decisions[i].accel;
+    const double v1 = st.v + a * kDt;
+    if (v1 < 0.0) {
+      st.s += a < 0.0 ? st.v * st.v / (-2.0 * a) : 0.0;  // stops within the step
+      st.a = -st.v / kDt;
+      st.v = 0.0;
+    } else {
+      st.s += 0.5 * (st.v + v1) * kDt;
+      st.a = a;
+      st.v = v1;
+    }
+    st.mode = decisions[i].mode;
+    st.ego_ahead_steps = decisions[i].ego_ahead_steps;
+    st.cue_off_steps = decisions[i].cue_off_steps;
+    st.yielding = decisions[i].yielding;
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status run_episode(const Scenario& sc, EgoController& controller, const RunOptions& options,
+                   std::uint64_t seed, EpisodeLog* out) {
+  if (Status s = options.validate(); !s) return s;
+  Episode e(sc, controller, options);
+  if (Status s = e.start(seed); !s) return s;
+  for (int k = 0;; ++k) {
+    if (e.record(k)) break;
+    if (Status s = e.act(k); !s) return s;
+    e.decide(k);
+    if (Status s = e.advance(k); !s) return s;
+  }
+  *out = std::move(e.log);
   return Status::ok();
 }
 
