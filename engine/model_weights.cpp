@@ -218,6 +218,107 @@ Status read_interval(const json& j, const char* key, double* lo, double* hi) {
   return Status::ok();
 }
 
+// The metadata that says what the file is: format, version, architecture.
+Status read_format(const SafetensorsFile& file, ModelArch* arch) {
+  const std::string* format = file.find_metadata("format");
+  if (format == nullptr) {
+    return Status(StatusCode::kModelError, "model metadata 'format' missing");
+  }
+  if (*format != kModelFormat) {
+    return Status::format(StatusCode::kModelError,
+                          "model metadata 'format' = '%.60s': expected '%s'", format->c_str(),
+                          kModelFormat);
+  }
+  const std::string* version = file.find_metadata("format_version");
+  if (version == nullptr) {
+    return Status(StatusCode::kModelError, "model metadata 'format_version' missing");
+  }
+  if (*version != kModelFormatVersion) {
+    return Status::format(StatusCode::kModelError,
+                          "model metadata 'format_version' = '%.40s': this engine reads '%s'",
+                          version->c_str(), kModelFormatVersion);
+  }
+  const std::string* arch_text = file.find_metadata("arch");
+  if (arch_text == nullptr) return Status(StatusCode::kModelError, "model metadata 'arch' missing");
+  if (Status s = parse_arch(*arch_text, arch); !s) return s;
+  return Status::ok();
+}
+
+// Every tensor the architecture needs, with its dtype and shape, and no
+// other; *floats: the storage they take, each padded to 16 floats.
+Status match_tensors(const SafetensorsFile& file, const std::vector<TensorSpec>& specs,
+                     std::vector<const TensorInfo*>* found, std::size_t* floats) {
+  found->assign(specs.size(), nullptr);
+  *floats = 0;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const TensorSpec& e = specs[i];
+    const TensorInfo* t = file.find(e.name);
+    if (t == nullptr) {
+      return Status::format(StatusCode::kModelError, "model tensor '%s' %s missing", e.name.c_str(),
+                            shape_text(e.shape).c_str());
+    }
+    if (t->dtype != DType::kF32) {
+      return Status::format(StatusCode::kModelError, "model tensor '%s': dtype %.16s, expected F32",
+                            e.name.c_str(), t->dtype_name.c_str());
+    }
+    if (t->shape != e.shape) {
+      return Status::format(StatusCode::kModelError, "model tensor '%s': shape %.40s, expected %s",
+                            e.name.c_str(), shape_text(t->shape).c_str(),
+                            shape_text(e.shape).c_str());
+    }
+    (*found)[i] = t;
+    *floats += (static_cast<std::size_t>(t->elements()) + 15) / 16 * 16;
+  }
+  if (file.tensors.size() != specs.size()) {
+    for (const TensorInfo& t : file.tensors) {
+      bool known = false;
+      for (const TensorSpec& e : specs) known = known || e.name == t.name;
+      if (!known) {
+        return Status::format(StatusCode::kModelError,
+                              "model tensor '%.80s' is not part of this architecture",
+                              t.name.c_str());
+      }
+    }
+    return Status(StatusCode::kModelError, "model file names a tensor twice");
+  }
+  return Status::ok();
+}
+
+// The weights' pointers into the copied tensors, in expected_tensors order.
+void bind_weights(const std::vector<const float*>& views, const ModelArch& arch, ModelWeights& w) {
+  Binder b(views.data());
+  w.token_table = b.next();
+  w.ego_table = b.next();
+  w.type_table = b.next();
+  w.motion1_w = b.next();
+  w.motion1_b = b.next();
+  w.motion2_w = b.next();
+  w.motion2_b = b.next();
+  w.map1_w = b.next();
+  w.map1_b = b.next();
+  w.map2_w = b.next();
+  w.map2_b = b.next();
+  w.edge_w = b.next();
+  w.edge_b = b.next();
+  w.layers.resize(arch.layers);
+  for (LayerWeights& l : w.layers) {
+    bind_block(b, false, &l.temporal);
+    bind_block(b, true, &l.map);
+    bind_block(b, false, &l.agent);
+    l.ffn_ln_w = b.next();
+    l.ffn_ln_b = b.next();
+    l.ffn1_w = b.next();
+    l.ffn1_b = b.next();
+    l.ffn2_w = b.next();
+    l.ffn2_b = b.next();
+  }
+  w.head_ln_w = b.next();
+  w.head_ln_b = b.next();
+  w.head_w = b.next();
+  w.head_b = b.next();
+  w.vocab_poses = b.next();
+}
+
 }  // namespace
 
 Status parse_training_ranges(const std::string& text, TrainingRanges* out) {
@@ -305,65 +406,12 @@ std::vector<TensorSpec> expected_tensors(const ModelArch& a) {
 Status Model::from_file(const SafetensorsFile& file, Model* out) {
   *out = Model{};
   try {
-    const std::string* format = file.find_metadata("format");
-    if (format == nullptr) {
-      return Status(StatusCode::kModelError, "model metadata 'format' missing");
-    }
-    if (*format != kModelFormat) {
-      return Status::format(StatusCode::kModelError,
-                            "model metadata 'format' = '%.60s': expected '%s'", format->c_str(),
-                            kModelFormat);
-    }
-    const std::string* version = file.find_metadata("format_version");
-    if (version == nullptr) {
-      return Status(StatusCode::kModelError, "model metadata 'format_version' missing");
-    }
-    if (*version != kModelFormatVersion) {
-      return Status::format(StatusCode::kModelError,
-                            "model metadata 'format_version' = '%.40s': this engine reads '%s'",
-                            version->c_str(), kModelFormatVersion);
-    }
-    const std::string* arch_text = file.find_metadata("arch");
-    if (arch_text == nullptr)
-      return Status(StatusCode::kModelError, "model metadata 'arch' missing");
     ModelArch arch;
-    if (Status s = parse_arch(*arch_text, &arch); !s) return s;
-
+    if (Status s = read_format(file, &arch); !s) return s;
     const std::vector<TensorSpec> specs = expected_tensors(arch);
-    std::vector<const TensorInfo*> found(specs.size(), nullptr);
+    std::vector<const TensorInfo*> found;
     std::size_t floats = 0;
-    for (std::size_t i = 0; i < specs.size(); ++i) {
-      const TensorSpec& e = specs[i];
-      const TensorInfo* t = file.find(e.name);
-      if (t == nullptr) {
-        return Status::format(StatusCode::kModelError, "model tensor '%s' %s missing",
-                              e.name.c_str(), shape_text(e.shape).c_str());
-      }
-      if (t->dtype != DType::kF32) {
-        return Status::format(StatusCode::kModelError,
-                              "model tensor '%s': dtype %.16s, expected F32", e.name.c_str(),
-                              t->dtype_name.c_str());
-      }
-      if (t->shape != e.shape) {
-        return Status::format(StatusCode::kModelError,
-                              "model tensor '%s': shape %.40s, expected %s", e.name.c_str(),
-                              shape_text(t->shape).c_str(), shape_text(e.shape).c_str());
-      }
-      found[i] = t;
-      floats += (static_cast<std::size_t>(t->elements()) + 15) / 16 * 16;
-    }
-    if (file.tensors.size() != specs.size()) {
-      for (const TensorInfo& t : file.tensors) {
-        bool known = false;
-        for (const TensorSpec& e : specs) known = known || e.name == t.name;
-        if (!known) {
-          return Status::format(StatusCode::kModelError,
-                                "model tensor '%.80s' is not part of this architecture",
-                                t.name.c_str());
-        }
-      }
-      return Status(StatusCode::kModelError, "model file names a tensor twice");
-    }
+    if (Status s = match_tensors(file, specs, &found, &floats); !s) return s;
 
     Model m;
     m.arch_ = arch;
@@ -387,38 +435,7 @@ Status Model::from_file(const SafetensorsFile& file, Model* out) {
       pos += (n + 15) / 16 * 16;
     }
 
-    Binder b(views.data());
-    ModelWeights& w = m.weights_;
-    w.token_table = b.next();
-    w.ego_table = b.next();
-    w.type_table = b.next();
-    w.motion1_w = b.next();
-    w.motion1_b = b.next();
-    w.motion2_w = b.next();
-    w.motion2_b = b.next();
-    w.map1_w = b.next();
-    w.map1_b = b.next();
-    w.map2_w = b.next();
-    w.map2_b = b.next();
-    w.edge_w = b.next();
-    w.edge_b = b.next();
-    w.layers.resize(arch.layers);
-    for (LayerWeights& l : w.layers) {
-      bind_block(b, false, &l.temporal);
-      bind_block(b, true, &l.map);
-      bind_block(b, false, &l.agent);
-      l.ffn_ln_w = b.next();
-      l.ffn_ln_b = b.next();
-      l.ffn1_w = b.next();
-      l.ffn1_b = b.next();
-      l.ffn2_w = b.next();
-      l.ffn2_b = b.next();
-    }
-    w.head_ln_w = b.next();
-    w.head_ln_b = b.next();
-    w.head_w = b.next();
-    w.head_b = b.next();
-    w.vocab_poses = b.next();
+    bind_weights(views, arch, m.weights_);
 
     if (const std::string* s = file.find_metadata("vocab_tolerance")) m.vocab_tolerance_ = *s;
     if (const std::string* s = file.find_metadata("training")) m.training_ = *s;
