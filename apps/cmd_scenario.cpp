@@ -47,6 +47,58 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
 
 }  // namespace
 
+namespace {
+
+// The scenario's settings: the family's defaults, --config, --seed, --coop.
+sim::ScenarioConfig scenario_config(const Args& args, sim::ScenarioKind kind) {
+  sim::ScenarioConfig config = sim::default_config(kind);
+  if (args.has("config")) {
+    const std::string path = args.get_string("config", "");
+    if (Status s = sim::scenario_from_json(read_text_file(path, "config"), config, &config); !s) {
+      throw UsageError{"--config " + path + ": " + std::string(s.message())};
+    }
+  }
+  if (args.has("seed")) {
+    config.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0, 1LL << 62));
+  }
+  if (args.has("coop")) {
+    const double c = args.get_double("coop", 0.5, 0.0, 1.0);
+    config.agents.cooperativeness = {c, c};
+  }
+  return config;
+}
+
+// The metrics as the text report's lines.
+std::string metrics_text(const std::string& name, const std::string& policy,
+                         const sim::ScenarioConfig& config, const sim::EpisodeLog& log,
+                         const sim::Metrics& m, double mean_coop) {
+  std::ostringstream t;
+  t << "scenario " << name << ", policy " << policy << ", seed " << config.seed << ", "
+    << log.num_agents << " agents (mean cooperativeness " << fmt(mean_coop, "") << ")\n"
+    << "  termination          " << sim::to_string(m.termination) << " after "
+    << fmt(m.duration, " s", 1) << "\n"
+    << "  task done            " << (m.task_done ? "yes" : "no") << "\n"
+    << "  task time            " << fmt(m.task_time, " s", 1) << "\n"
+    << "  mean velocity        " << fmt(m.mean_velocity, " m/s") << "\n"
+    << "  travelled distance   " << fmt(m.travelled_distance, " m", 1) << "\n"
+    << "  gap after merge      " << fmt(m.gap_after_merge, " m")
+    << (m.target_vehicle >= 0 ? " (vehicle " + std::to_string(m.target_vehicle) + ")" : "") << "\n"
+    << "  collision            "
+    << (m.collision ? "yes, with " +
+                          (m.collided_with >= 0 ? "vehicle " + std::to_string(m.collided_with)
+                                                : std::string("the lane end")) +
+                          " at " + fmt(m.collision_time, " s", 1)
+                    : std::string("no"))
+    << "\n"
+    << "  deadlock             "
+    << (m.deadlock ? std::string("yes (") + std::string(sim::to_string(m.deadlock_reason)) + ")"
+                   : std::string("no"))
+    << ", longest unresolved stop " << fmt(m.max_stopped_time, " s", 1) << "\n";
+  return t.str();
+}
+
+}  // namespace
+
 int run_scenario(const Args& args) {
   if (args.flag("help")) {
     std::cout << kRunScenarioHelp << planner_options_help();
@@ -69,20 +121,7 @@ int run_scenario(const Args& args) {
                      "': must be planner, lane-follow, gap-accept, probe, wait or random"};
   }
 
-  sim::ScenarioConfig config = sim::default_config(*kind);
-  if (args.has("config")) {
-    const std::string path = args.get_string("config", "");
-    if (Status s = sim::scenario_from_json(read_text_file(path, "config"), config, &config); !s) {
-      throw UsageError{"--config " + path + ": " + std::string(s.message())};
-    }
-  }
-  if (args.has("seed")) {
-    config.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0, 1LL << 62));
-  }
-  if (args.has("coop")) {
-    const double c = args.get_double("coop", 0.5, 0.0, 1.0);
-    config.agents.cooperativeness = {c, c};
-  }
+  const sim::ScenarioConfig config = scenario_config(args, *kind);
   sim::Scenario scenario;
   if (Status s = sim::build_scenario(config, &scenario); !s) {
     throw UsageError{"scenario: " + std::string(s.message())};
@@ -146,27 +185,7 @@ int run_scenario(const Args& args) {
   if (!plot.empty()) j["plot"] = plot;
 
   std::ostringstream t;
-  t << "scenario " << name << ", policy " << controller->name() << ", seed " << config.seed << ", "
-    << log.num_agents << " agents (mean cooperativeness " << fmt(mean_coop, "") << ")\n"
-    << "  termination          " << sim::to_string(m.termination) << " after "
-    << fmt(m.duration, " s", 1) << "\n"
-    << "  task done            " << (m.task_done ? "yes" : "no") << "\n"
-    << "  task time            " << fmt(m.task_time, " s", 1) << "\n"
-    << "  mean velocity        " << fmt(m.mean_velocity, " m/s") << "\n"
-    << "  travelled distance   " << fmt(m.travelled_distance, " m", 1) << "\n"
-    << "  gap after merge      " << fmt(m.gap_after_merge, " m")
-    << (m.target_vehicle >= 0 ? " (vehicle " + std::to_string(m.target_vehicle) + ")" : "") << "\n"
-    << "  collision            "
-    << (m.collision ? "yes, with " +
-                          (m.collided_with >= 0 ? "vehicle " + std::to_string(m.collided_with)
-                                                : std::string("the lane end")) +
-                          " at " + fmt(m.collision_time, " s", 1)
-                    : std::string("no"))
-    << "\n"
-    << "  deadlock             "
-    << (m.deadlock ? std::string("yes (") + std::string(sim::to_string(m.deadlock_reason)) + ")"
-                   : std::string("no"))
-    << ", longest unresolved stop " << fmt(m.max_stopped_time, " s", 1) << "\n";
+  t << metrics_text(name, controller->name(), config, log, m, mean_coop);
   if (!log_path.empty() && !temp_log) t << "  log                  " << log_path << "\n";
   if (!plot.empty()) t << "  plot                 " << plot << "\n";
   emit(args, j, t.str());
