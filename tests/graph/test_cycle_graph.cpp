@@ -21,14 +21,7 @@ namespace aimppi::detail {
 namespace {
 
 PlannerOptions options(Method method) {
-  PlannerOptions o;
-  o.method = method;
-  o.prediction.model_path = testing::kModel;
-  o.mppi.samples = 256;
-  o.prediction.clusters = 4;
-  o.prediction.rollouts = 8;
-  o.execution.chunk_samples = 64;
-  return o;
+  return testing::small_options(method, 0);
 }
 
 // The stages and their graph, as Planner::Impl holds them.

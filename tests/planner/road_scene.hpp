@@ -4,11 +4,26 @@
 
 #include <string>
 
+#include "aimppi/options.hpp"
 #include "aimppi/types.hpp"
 
 namespace aimppi::testing {
 
 inline const std::string kModel = std::string(AIMPPI_SOURCE_DIR) + "/models/garpm.safetensors";
+
+// An interaction-aware planner small enough for many cycles in a test:
+// 256 samples in chunks of 64, 4 clusters of 8 rollouts, the shipped model.
+inline PlannerOptions small_options(Method method, int threads = 1) {
+  PlannerOptions o;
+  o.method = method;
+  o.prediction.model_path = kModel;
+  o.mppi.samples = 256;
+  o.prediction.clusters = 4;
+  o.prediction.rollouts = 8;
+  o.execution.threads = threads;
+  o.execution.chunk_samples = 64;
+  return o;
+}
 
 // A two-lane road: the ego in the right lane (y = -3.5) following it, one
 // agent ahead-left in the left lane and one behind-left.

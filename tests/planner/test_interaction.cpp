@@ -21,15 +21,7 @@ namespace aimppi {
 namespace {
 
 PlannerOptions options(Method method, int threads) {
-  PlannerOptions o;
-  o.method = method;
-  o.prediction.model_path = testing::kModel;
-  o.mppi.samples = 256;
-  o.prediction.clusters = 4;
-  o.prediction.rollouts = 8;
-  o.execution.threads = threads;
-  o.execution.chunk_samples = 64;
-  return o;
+  return testing::small_options(method, threads);
 }
 
 TEST(Interaction, EveryMethodRuns) {
