@@ -152,7 +152,12 @@ EvalSetup read_setup(const Args& args) {
   EvalSetup e;
   e.out = args.get_string("out", "");
   e.scenarios = args.get_list("scenarios", {"adjacent-merge", "onramp-merge", "left-turn"});
-  e.methods = args.get_list("methods", {"ours", "b1", "b2", "b3", "b4"});
+  // Default: every method but path tracking.
+  std::vector<std::string> interaction_methods;
+  for (const char* m : method_names()) {
+    if (std::string_view(m) != to_string(Method::kTrackingOnly)) interaction_methods.push_back(m);
+  }
+  e.methods = args.get_list("methods", interaction_methods);
   e.set_name = args.get_string("set", "sweep");
   if (e.set_name != "sweep" && e.set_name != "drawn") {
     throw UsageError{"--set: '" + e.set_name + "' must be sweep or drawn"};
@@ -170,7 +175,7 @@ EvalSetup read_setup(const Args& args) {
   for (const auto& m : e.methods) {
     Method parsed;
     if (!parse_method(m, &parsed)) {
-      throw UsageError{"--methods: '" + m + "' must be tracking, ours, b1, b2, b3 or b4"};
+      throw UsageError{"--methods: '" + m + "' must be " + method_list()};
     }
   }
   return e;

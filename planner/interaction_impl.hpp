@@ -1,7 +1,8 @@
-// Private to the interaction stage (planner/interaction.cpp: setup, the
-// scene's selection and encoding, clustering, prediction;
-// planner/interaction_risk.cpp: the mixtures, the risk cost and the
-// diagnostics): the state behind InteractionStage. Not for other users.
+// Private to the interaction stage (planner/interaction.cpp: setup,
+// clustering, prediction; interaction_scene.cpp: the scene's selection and
+// encoding; interaction_risk.cpp: the mixtures and the risk cost;
+// interaction_diagnose.cpp: the plan's diagnostics): the state behind
+// InteractionStage. Not for other users.
 #pragma once
 
 #include <memory>

@@ -14,7 +14,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-const char* const kMethods[] = {"tracking", "ours", "b1", "b2", "b3", "b4"};
 const char* const kPrecisions[] = {"float32", "bf16"};
 const char* const kEstimators[] = {"analytic", "monte_carlo"};
 
@@ -25,8 +24,8 @@ const OptionSwitch kNoRangeCheck[] = {{"no-range-check", "false"}};
 const OptionSwitch kNoWorstCase[] = {{"no-ood-worst-case", "false"}};
 
 template <typename T>
-constexpr std::span<const char* const> choices_of() {
-  if constexpr (std::is_same_v<T, Method>) return kMethods;
+std::span<const char* const> choices_of() {
+  if constexpr (std::is_same_v<T, Method>) return method_names();
   if constexpr (std::is_same_v<T, Precision>) return kPrecisions;
   if constexpr (std::is_same_v<T, RiskEstimator>) return kEstimators;
   return {};

@@ -1,6 +1,8 @@
 #include "aimppi/options.hpp"
 
 #include <cmath>
+#include <iterator>
+#include <span>
 #include <string>
 
 #include "aimppi/option_fields.hpp"
@@ -39,45 +41,47 @@ Status FallbackOptions::validate() const {
   return check_struct(&PlannerOptions::fallback, *this, "fallback");
 }
 
+namespace {
+// The methods' names, in enum order: the one list (the option table's
+// choices, --method, --methods and the records all use it).
+constexpr const char* kMethodNames[] = {"tracking", "ours", "b1", "b2", "b3", "b4"};
+// Long names parse_method() also accepts, in enum order from kPredictThenPlan.
+constexpr const char* kMethodAliases[] = {"predict-then-plan", "receding-horizon", "unimodal",
+                                          "passive"};
+}  // namespace
+
+std::span<const char* const> method_names() {
+  return kMethodNames;
+}
+
 std::string_view to_string(Method method) {
-  switch (method) {
-    case Method::kTrackingOnly:
-      return "tracking";
-    case Method::kOurs:
-      return "ours";
-    case Method::kPredictThenPlan:
-      return "b1";
-    case Method::kRecedingHorizon:
-      return "b2";
-    case Method::kUnimodal:
-      return "b3";
-    case Method::kPassive:
-      return "b4";
-  }
-  return "unknown";
+  const auto i = static_cast<std::size_t>(method);
+  return i < std::size(kMethodNames) ? kMethodNames[i] : "unknown";
 }
 
 bool parse_method(std::string_view name, Method* out) {
-  const struct {
-    const char* name;
-    Method method;
-  } names[] = {{"tracking", Method::kTrackingOnly},
-               {"ours", Method::kOurs},
-               {"b1", Method::kPredictThenPlan},
-               {"predict-then-plan", Method::kPredictThenPlan},
-               {"b2", Method::kRecedingHorizon},
-               {"receding-horizon", Method::kRecedingHorizon},
-               {"b3", Method::kUnimodal},
-               {"unimodal", Method::kUnimodal},
-               {"b4", Method::kPassive},
-               {"passive", Method::kPassive}};
-  for (const auto& n : names) {
-    if (name == n.name) {
-      *out = n.method;
+  for (std::size_t i = 0; i < std::size(kMethodNames); ++i) {
+    if (name == kMethodNames[i]) {
+      *out = static_cast<Method>(i);
+      return true;
+    }
+  }
+  for (std::size_t i = 0; i < std::size(kMethodAliases); ++i) {
+    if (name == kMethodAliases[i]) {
+      *out = static_cast<Method>(i + static_cast<std::size_t>(Method::kPredictThenPlan));
       return true;
     }
   }
   return false;
+}
+
+std::string method_list() {
+  std::string out;
+  for (std::size_t i = 0; i < std::size(kMethodNames); ++i) {
+    if (i > 0) out += i + 1 == std::size(kMethodNames) ? " or " : ", ";
+    out += kMethodNames[i];
+  }
+  return out;
 }
 
 Status PredictionOptions::validate() const {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -96,6 +97,9 @@ enum class Method : std::uint8_t {
 // "b3" ("unimodal"), "b4" ("passive").
 std::string_view to_string(Method method);
 bool parse_method(std::string_view name, Method* out);
+// The names in enum order (the one list), and as "tracking, ours, ... or b4".
+std::span<const char* const> method_names();
+std::string method_list();
 
 // The predictor and the nested sampling.
 // Arithmetic of the predictor's dense products (docs/performance.md).
