@@ -25,9 +25,9 @@
 
 #include "engine/dense.hpp"
 #include "engine/model_weights.hpp"
-#include "support/model_writer.hpp"
 #include "engine/sampler.hpp"
 #include "support/engine_scene.hpp"
+#include "support/model_writer.hpp"
 
 #ifndef AIMPPI_SOURCE_DIR
 #define AIMPPI_SOURCE_DIR "."

@@ -62,9 +62,9 @@ struct SamplerOptions {
   float temperature = 1.0f;  // > 0
   bool greedy = false;       // take the most likely token instead of sampling
   EgoMode ego = EgoMode::kForced;
-  int workers = 1;             // workspaces = groups computed at once, in [1, 64]
-  std::string isa;             // dense kernels: "" best, else a cpu::name() ("sse2", "avx2", "avx512")
-  bool bf16 = false;           // bf16 products with the avx512 kernels on AVX512_BF16 CPUs
+  int workers = 1;    // workspaces = groups computed at once, in [1, 64]
+  std::string isa;    // dense kernels: "" best, else a cpu::name() ("sse2", "avx2", "avx512")
+  bool bf16 = false;  // bf16 products with the avx512 kernels on AVX512_BF16 CPUs
   bool record_logits = false;  // keep every step's logits in the output (tests)
 
   Status validate() const;

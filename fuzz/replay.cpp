@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "support/model_writer.hpp"
 #include "engine/safetensors.hpp"
+#include "support/model_writer.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 

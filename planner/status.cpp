@@ -1,5 +1,6 @@
-#include "aimppi/plan.hpp"
 #include "aimppi/status.hpp"
+
+#include "aimppi/plan.hpp"
 
 namespace aimppi {
 

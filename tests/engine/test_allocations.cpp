@@ -9,11 +9,11 @@
 #include <cerrno>
 #include <cstdlib>
 
-#include "support/alloc_counter.hpp"
 #include "engine/dense.hpp"
-#include "support/model_writer.hpp"
 #include "engine/sampler.hpp"
+#include "support/alloc_counter.hpp"
 #include "support/engine_scene.hpp"
+#include "support/model_writer.hpp"
 
 using aimppi::testing::g_allocations;
 using aimppi::testing::g_counting;

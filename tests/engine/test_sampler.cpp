@@ -10,10 +10,10 @@
 #include <thread>
 
 #include "engine/dense.hpp"
-#include "support/model_writer.hpp"
 #include "engine/reference_model.hpp"
 #include "engine/sampler.hpp"
 #include "support/engine_scene.hpp"
+#include "support/model_writer.hpp"
 
 namespace aimppi::engine {
 namespace {

@@ -5,8 +5,8 @@
 #include <numbers>
 
 #include "engine/map_tokens.hpp"
-#include "support/model_writer.hpp"
 #include "engine/tokens.hpp"
+#include "support/model_writer.hpp"
 
 namespace aimppi::engine {
 namespace {

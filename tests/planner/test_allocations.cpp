@@ -10,9 +10,9 @@
 #include <cstring>
 
 #include "aimppi/aimppi.hpp"
-#include "support/alloc_counter.hpp"
 #include "planner/ranges_model.hpp"
 #include "planner/road_scene.hpp"
+#include "support/alloc_counter.hpp"
 
 using aimppi::testing::g_allocations;
 using aimppi::testing::g_counting;
