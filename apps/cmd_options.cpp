@@ -1,8 +1,6 @@
 // `aimppi options`: the planner's option table with the effective defaults.
 #include <algorithm>
-#include <cmath>
 #include <iostream>
-#include <sstream>
 #include <string>
 
 #include "aimppi/option_fields.hpp"
@@ -20,26 +18,6 @@ meaning of every field (include/aimppi/option_fields.hpp). Every field is
 also a flag of run, bench and eval as --GROUP.MEMBER VALUE.
   --json    {"fields": [...], "time_grid": {...}} instead of the text table
 )";
-
-std::string bounds(const OptionField& f) {
-  if (f.type == FieldType::kChoice) {
-    std::string c;
-    for (const char* n : f.choices) {
-      if (!c.empty()) c += '|';
-      c += n;
-    }
-    return c;
-  }
-  if (f.type != FieldType::kInt && f.type != FieldType::kDouble) return "";
-  const auto num = [](double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  };
-  const std::string lo = std::isinf(f.min) ? "-inf" : num(f.min);
-  const std::string hi = std::isinf(f.max) ? "inf" : num(f.max);
-  return (f.min_open ? "(" : "[") + lo + ", " + hi + (f.max_open || std::isinf(f.max) ? ")" : "]");
-}
 
 }  // namespace
 
@@ -65,7 +43,7 @@ int options(const Args& args) {
     pad(34);
     line += format_option(f.get(defaults));
     pad(45);
-    line += bounds(f);
+    line += option_bounds(f);
     pad(63);
     line += f.unit;
     pad(74);

@@ -6,18 +6,14 @@
 #define Eigen aimppi_eigen_baseline
 
 #include "engine/dense_impl.hpp"
+#include "kernels/cpu_features.hpp"
 
 namespace aimppi::engine::detail {
 
-// Named as cpu::name(cpu::baseline()) names the compiler's baseline.
-#if defined(__x86_64__)
-constexpr const char* kBaselineName = "sse2";
-#else
-constexpr const char* kBaselineName = "scalar";
-#endif
-
 const DenseKernels& dense_kernels_baseline() {
-  static constexpr DenseKernels kTable = make_dense_kernels(kBaselineName);
+  // Named after the compiler's baseline ISA (cpu::baseline(); literals are
+  // null-terminated, so data() is a C string).
+  static constexpr DenseKernels kTable = make_dense_kernels(cpu::name(cpu::baseline()).data());
   return kTable;
 }
 

@@ -53,20 +53,6 @@ const Features& features() {
 
 }  // namespace
 
-std::string_view name(Isa isa) {
-  switch (isa) {
-    case Isa::kScalar:
-      return "scalar";
-    case Isa::kSse2:
-      return "sse2";
-    case Isa::kAvx2:
-      return "avx2";
-    case Isa::kAvx512:
-      return "avx512";
-  }
-  return "unknown";
-}
-
 bool parse(std::string_view text, Isa* out) {
   for (Isa isa : {Isa::kScalar, Isa::kSse2, Isa::kAvx2, Isa::kAvx512}) {
     if (text == name(isa)) {
@@ -94,14 +80,6 @@ bool supported(Isa isa) {
 
 bool has_avx512_bf16() {
   return features().avx512_bf16;
-}
-
-Isa baseline() {
-#if defined(__x86_64__)
-  return Isa::kSse2;
-#else
-  return Isa::kScalar;
-#endif
 }
 
 }  // namespace aimppi::cpu

@@ -22,8 +22,21 @@ enum class Isa : std::uint8_t {
   kAvx512,      // AVX-512 F, CD, DQ, BW and VL
 };
 
-// "scalar", "sse2", "avx2", "avx512".
-std::string_view name(Isa isa);
+// "scalar", "sse2", "avx2", "avx512" (constexpr: kernel tables are named
+// with it at compile time).
+constexpr std::string_view name(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar:
+      return "scalar";
+    case Isa::kSse2:
+      return "sse2";
+    case Isa::kAvx2:
+      return "avx2";
+    case Isa::kAvx512:
+      return "avx512";
+  }
+  return "unknown";
+}
 // The variant of that name; false for any other name.
 bool parse(std::string_view name, Isa* out);
 
@@ -33,6 +46,12 @@ bool supported(Isa isa);
 bool has_avx512_bf16();
 // The instruction set the compiler's baseline flags target (what files
 // without ISA flags run): kSse2 on x86-64, kScalar elsewhere.
-Isa baseline();
+constexpr Isa baseline() {
+#if defined(__x86_64__)
+  return Isa::kSse2;
+#else
+  return Isa::kScalar;
+#endif
+}
 
 }  // namespace aimppi::cpu

@@ -331,16 +331,10 @@ std::string number(double v) {
 }
 
 Status bound_error(const OptionField& f, const std::string& value) {
-  std::string rule;
-  if (f.type == FieldType::kDouble) rule = "finite and ";
-  if (std::isinf(f.max)) {
-    rule += (f.min_open ? "> " : ">= ") + number(f.min);
-  } else if (std::isinf(f.min)) {
-    rule += (f.max_open ? "< " : "<= ") + number(f.max);
-  } else {
-    rule += std::string("in ") + (f.min_open ? "(" : "[") + number(f.min) + ", " + number(f.max) +
-            (f.max_open ? ")" : "]");
-  }
+  std::string rule = f.type == FieldType::kDouble ? "finite and " : "";
+  const std::string bounds = option_bounds(f);
+  if (!bounds.empty() && (bounds[0] == '[' || bounds[0] == '(')) rule += "in ";
+  rule += bounds;
   return Status::format(StatusCode::kInvalidOption, "%s = %s: must be %s", f.name().c_str(),
                         value.c_str(), rule.c_str());
 }
@@ -353,6 +347,33 @@ bool inside(const OptionField& f, double v) {
 }
 
 }  // namespace
+
+std::string option_bounds(const OptionField& f) {
+  if (f.type == FieldType::kChoice) {
+    std::string names;
+    for (const char* c : f.choices) {
+      if (!names.empty()) names += '|';
+      names += c;
+    }
+    return names;
+  }
+  if (f.type != FieldType::kInt && f.type != FieldType::kDouble) return "";
+  std::string out;
+  if (std::isinf(f.max)) {
+    out = f.min_open ? "> " : ">= ";
+    out += number(f.min);
+  } else if (std::isinf(f.min)) {
+    out = f.max_open ? "< " : "<= ";
+    out += number(f.max);
+  } else {
+    out.push_back(f.min_open ? '(' : '[');
+    out += number(f.min);
+    out += ", ";
+    out += number(f.max);
+    out.push_back(f.max_open ? ')' : ']');
+  }
+  return out;
+}
 
 std::string OptionField::name() const {
   return *group == '\0' ? std::string(member) : std::string(group) + "." + member;

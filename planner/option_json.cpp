@@ -60,7 +60,10 @@ Status from_json(const OptionField& f, const json& j, OptionValue* out) {
       return Status::ok();
     case FieldType::kInt:
       if (!j.is_number_integer()) return wrong("an integer");
-      if (j.is_number_unsigned() && j.get<std::uint64_t>() > (1ull << 62)) return wrong("smaller");
+      // Beyond int64 it cannot be a count of anything the table bounds.
+      if (j.is_number_unsigned() && j.get<std::uint64_t>() > (1ull << 62)) {
+        return wrong("an integer within its bounds");
+      }
       *out = j.get<std::int64_t>();
       return Status::ok();
     case FieldType::kUint64:

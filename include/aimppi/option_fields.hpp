@@ -74,6 +74,10 @@ Status set_option(const OptionField& field, const OptionValue& value, PlannerOpt
 Status parse_option(const OptionField& field, std::string_view text, OptionValue* out);
 // The value as text (what parse_option reads back).
 std::string format_option(const OptionValue& value);
+// The allowed values as text: "[0.5, 20]", "(0, 1)", ">= 0" for numbers,
+// "analytic|monte_carlo" for choices, "" for the rest (what the error
+// messages and `aimppi options` say).
+std::string option_bounds(const OptionField& field);
 
 // Checks every field of one group of `options` against the table (the
 // structs' validate() call this first, then their cross-field checks).
