@@ -51,11 +51,12 @@ void emit(const Args& args, const nlohmann::json& j, const std::string& text);
 
 namespace aimppi::cli {
 
-// Path of a script of the project's python/ folder: $AIMPPI_PYTHON_DIR, else
+// The folder holding the Python package `aimppi`: $AIMPPI_PYTHON_DIR, else
 // <executable>/../share/aimppi/python (installed), else the source tree.
-std::string find_python_script(const std::string& relative);
+std::string find_python_dir();
 
-// Runs Debian's python3 on a script with arguments; returns its exit status.
-int run_python(const std::string& script, const std::vector<std::string>& args);
+// Runs `python3 -m module args...` (Debian's interpreter, or $AIMPPI_PYTHON)
+// with find_python_dir() first on PYTHONPATH; returns its exit status.
+int run_python_module(const std::string& module, const std::vector<std::string>& args);
 
 }  // namespace aimppi::cli

@@ -164,7 +164,7 @@ int run_path_tracking(const Args& args) {
       lj["trajectory"].push_back({i * dt, s.x, s.y, s.heading, s.speed});
     }
     std::ofstream(log) << lj.dump();
-    const int rc = run_python(find_python_script("plot_tracking.py"), {log, plot});
+    const int rc = run_python_module("aimppi.tools.plot_tracking", {log, plot});
     if (rc != 0) {
       std::cerr << "aimppi run: plotting failed (exit " << rc << ")\n";
       return 1;

@@ -1,6 +1,6 @@
 // `aimppi run --scenario adjacent-merge|onramp-merge|left-turn`: one
 // closed-loop simulator episode with a chosen ego policy, its metrics, and
-// optionally its log (.npz) and a PNG rendered by python/aimppi_tools.
+// optionally its log (.npz) and a PNG rendered by python/aimppi/tools.
 #include <unistd.h>
 
 #include <cmath>
@@ -41,7 +41,7 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
   --config FILE     scenario JSON (see scenarios/*.json); its fields override
                     the family's defaults
   --log FILE        write the episode log (.npz, numpy.load reads it)
-  --plot FILE       render the episode to a PNG (python/aimppi_tools)
+  --plot FILE       render the episode to a PNG (python/aimppi/tools)
   --json            one JSON object on standard output
 )";
 
@@ -165,7 +165,7 @@ int run_scenario(const Args& args) {
   int plot_status = 0;
   if (!plot.empty()) {
     plot_status =
-        run_python(find_python_script("aimppi_tools/render_episode.py"), {log_path, plot});
+        run_python_module("aimppi.tools.render_episode", {log_path, plot});
     if (temp_log) std::filesystem::remove(log_path);
     if (plot_status != 0) {
       std::cerr << "aimppi run: --plot " << plot << ": the renderer failed (exit status "

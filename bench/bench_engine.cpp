@@ -7,7 +7,7 @@
 // Beside it, in the same run: the machine's matrix-product rate through the
 // same Eigen kernel the engine uses (the best ISA variant), at the engine's
 // per-group shape and at 512^3; and, when AIMPPI_TORCH_BENCH=1, the PyTorch
-// reference's time on the same batch (python/bench_torch_engine.py).
+// reference's time on the same batch (python/aimppi/reference/bench_engine.py).
 //
 // The model: models/garpm.safetensors when present (AIMPPI_MODEL overrides),
 // otherwise a random model of the default architecture with 512 tokens.
@@ -163,7 +163,7 @@ void BM_TorchReference(benchmark::State& state) {
       std::string("cd " AIMPPI_SOURCE_DIR "/python && ") +
       "env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE " +
       (std::getenv("AIMPPI_PYTHON") ? std::getenv("AIMPPI_PYTHON") : "/usr/bin/python3") +
-      " bench_torch_engine.py --threads " + std::to_string(threads) + " --repeat 5";
+      " -m aimppi.reference.bench_engine --threads " + std::to_string(threads) + " --repeat 5";
   double ms = -1.0;
   if (std::FILE* p = popen(cmd.c_str(), "r")) {
     char line[512];
@@ -174,7 +174,7 @@ void BM_TorchReference(benchmark::State& state) {
     pclose(p);
   }
   if (ms <= 0.0) {
-    state.SkipWithError("python/bench_torch_engine.py failed");
+    state.SkipWithError("python/aimppi/reference/bench_engine.py failed");
     return;
   }
   for (auto _ : state) state.SetIterationTime(ms * 1e-3);

@@ -2,7 +2,7 @@
 // tensors it implies, and a validating loader of the safetensors model file.
 //
 // Tensor names are those of the PyTorch module's state_dict() (spec §9,
-// python/aimppi_model/model.py); expected_tensors() is the single place in
+// python/aimppi/model/model.py); expected_tensors() is the single place in
 // C++ that lists them:
 //
 //   token_table.weight [V,d]     ego_table.weight [2,d]     type_table.weight [4,d]
@@ -75,7 +75,7 @@ struct ModelArch {
 Status parse_arch(const std::string& json_text, ModelArch* out);
 
 // What the predictor saw in training (the metadata's "training_ranges" JSON,
-// written by python/aimppi_model/ranges.py), against which the planner checks
+// written by python/aimppi/model/ranges.py), against which the planner checks
 // each scene (docs/planner.md, "Outside the training ranges"). Measured over
 // every 0.1 s step of the training split; positions as the planner sees them:
 // the ego's state (rear axle), the agents' box centres.

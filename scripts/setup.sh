@@ -8,6 +8,7 @@ packages=(
   libtbb-dev libeigen3-dev libxsimd-dev xtl-dev librandom123-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   python3 python3-numpy python3-matplotlib python3-torch libopenblas0-pthread
+  python3-dev pybind11-dev python3-pytest python3-distributed
 )
 
 missing=()

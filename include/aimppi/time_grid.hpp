@@ -2,7 +2,7 @@
 // which the model file's tokens are cut to: steps of 0.1 s, five of them to
 // a motion token (0.5 s). For those methods PlannerOptions::validate()
 // requires mppi.dt = kPredictorDt and mppi.steps a multiple of
-// kStepsPerToken. (The Python side's STEPS_PER_TOKEN, python/aimppi_model/
+// kStepsPerToken. (The Python side's STEPS_PER_TOKEN, python/aimppi/model/
 // tokens.py, is checked against this by `aimppi options --json`.)
 #pragma once
 

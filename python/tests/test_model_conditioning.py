@@ -5,18 +5,18 @@
 1. `aimppi score-set --runs RUNS --base-seed SCORE_SEED`: probing egos 2 s
    after their first cue, each replayed by the simulator under an assertive
    and a passive plan with the agent's true, hidden c. The model's
-   P(the ego goes first) (aimppi_model.score, 16 rollouts) must rank the true
+   P(the ego goes first) (aimppi.model.score, 16 rollouts) must rank the true
    outcomes (AUC), be calibrated (expected calibration error, 10 bins), be
    raised by the assertive plan where the truth differs between the plans,
    and rank cooperative agents (c >= 0.5) above the others;
 2. `aimppi gen-data --seed DATA_SEED`: minADE over 16 rollouts at 4 s below a
-   third of constant velocity's (aimppi_model.evaluate.displacement).
+   third of constant velocity's (aimppi.model.evaluate.displacement).
 
 The bounds are the model card's targets loosened for the test's smaller set
 (RUNS situations per scenario instead of 300; the reported set uses seeds
 7000-7299, this one SCORE_SEED on). Other seeds can be tried with
 AIMPPI_SCORE_SEED. About 2 min of CPU with the settings of
-aimppi_model/fastenv.py (the ctest registration sets them)."""
+aimppi/model/fastenv.py (applied when aimppi.model is imported)."""
 import os
 import subprocess
 import sys
@@ -28,9 +28,8 @@ try:
 except ImportError:  # Debian's python3-torch is not installed
     raise unittest.SkipTest("python3-torch not available")
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_model import data, evaluate, score  # noqa: E402
-from aimppi_model.export import load_model  # noqa: E402
+from aimppi.model import data, evaluate, score
+from aimppi.model.export import load_model
 
 EXE = os.environ.get("AIMPPI_EXE", "")
 MODEL = os.path.join(os.path.dirname(__file__), "..", "..", "models", "garpm.safetensors")

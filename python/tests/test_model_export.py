@@ -2,7 +2,6 @@
 import json
 import os
 import struct
-import sys
 import tempfile
 import unittest
 
@@ -13,9 +12,8 @@ try:
 except ImportError:  # Debian's python3-torch is not installed
     raise unittest.SkipTest("python3-torch not available")
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_model import data, export, synthetic, tokens  # noqa: E402
-from aimppi_model.model import Garpm, make_arch  # noqa: E402
+from aimppi.model import data, export, synthetic, tokens
+from aimppi.model.model import Garpm, make_arch
 
 torch.set_num_threads(1)
 

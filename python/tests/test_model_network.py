@@ -1,6 +1,4 @@
 """The network: teacher-forced pass == step-by-step rollout, sampling, shapes."""
-import os
-import sys
 import tempfile
 import unittest
 
@@ -11,9 +9,8 @@ try:
 except ImportError:  # Debian's python3-torch is not installed
     raise unittest.SkipTest("python3-torch not available")
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_model import data, map_tokens, rollout, synthetic, tokens  # noqa: E402
-from aimppi_model.model import Garpm, make_arch  # noqa: E402
+from aimppi.model import data, map_tokens, rollout, synthetic, tokens
+from aimppi.model.model import Garpm, make_arch
 
 torch.set_num_threads(1)
 

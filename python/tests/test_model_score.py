@@ -1,18 +1,15 @@
-"""aimppi_model.score's measures on hand-made inputs: the box test, the
+"""aimppi.model.score's measures on hand-made inputs: the box test, the
 calibration error and the summary of situations."""
-import os
-import sys
 import unittest
 
 import numpy as np
 
 try:
-    import torch  # noqa: F401  (aimppi_model.score imports it)
+    import torch  # noqa: F401  (aimppi.model.score imports it)
 except ImportError:
     raise unittest.SkipTest("python3-torch not available")
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_model import score  # noqa: E402
+from aimppi.model import score
 
 
 def box(x, y, h, length=4.0, width=2.0):

@@ -1,12 +1,9 @@
 """Motion and map tokens: round-trip, rolling matching, vocabulary."""
-import os
-import sys
 import unittest
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_model import map_tokens, tokens  # noqa: E402
+from aimppi.model import map_tokens, tokens
 
 
 def arc_trajectory(steps, speed, yaw_rate, x0=0.0, h0=0.3):

@@ -1,7 +1,6 @@
 """Training smoke: vocabulary + a few iterations on a tiny generated dataset."""
 import io
 import os
-import sys
 import tempfile
 import unittest
 from contextlib import redirect_stderr, redirect_stdout
@@ -11,8 +10,7 @@ try:
 except ImportError:  # Debian's python3-torch is not installed
     raise unittest.SkipTest("python3-torch not available")
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_model import synthetic, train  # noqa: E402
+from aimppi.model import synthetic, train
 
 torch.set_num_threads(1)
 

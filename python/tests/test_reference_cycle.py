@@ -1,16 +1,14 @@
-"""The PyTorch reference of the planning cycle (python/aimppi_reference):
+"""The PyTorch reference of the planning cycle (python/aimppi/reference):
 its pieces against hand-computed values and independent oracles, and small
 whole cycles with the shipped model."""
 import math
 import os
-import sys
 import unittest
 
 import numpy as np
 import torch
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from aimppi_reference import cycle, scene as sc  # noqa: E402
+from aimppi.reference import cycle, scene as sc
 
 MODEL = os.path.join(os.path.dirname(__file__), "..", "..", "models", "garpm.safetensors")
 

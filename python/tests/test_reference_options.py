@@ -2,7 +2,7 @@
 
 `aimppi options --json` prints every field of the planner's options with its
 effective default (include/aimppi/option_fields.hpp). The reference
-(python/aimppi_reference) repeats the defaults of what method "ours" uses in
+(python/aimppi/reference) repeats the defaults of what method "ours" uses in
 its Options and VehicleParams dataclasses; this test keeps the two equal, and
 the token grid (STEPS_PER_TOKEN) with the C++ one. Skipped without AIMPPI_EXE.
 """
@@ -12,9 +12,9 @@ import os
 import subprocess
 import unittest
 
-from aimppi_model import tokens
-from aimppi_reference.cycle import Options
-from aimppi_reference.scene import VehicleParams
+from aimppi.model import tokens
+from aimppi.reference.cycle import Options
+from aimppi.reference.scene import VehicleParams
 
 EXE = os.environ.get("AIMPPI_EXE", "")
 # Reference names that differ from the C++ member's.

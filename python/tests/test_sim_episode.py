@@ -1,4 +1,4 @@
-"""Tests of aimppi_tools: the episode/data-set readers and the renderer, on a
+"""Tests of aimppi.tools: the episode/data-set readers and the renderer, on a
 synthetic file and on episodes written by the aimppi program (AIMPPI_EXE)."""
 
 import json
@@ -9,8 +9,8 @@ import unittest
 
 import numpy as np
 
-from aimppi_tools import episode as ep_mod
-from aimppi_tools.render_episode import render
+from aimppi.tools import episode as ep_mod
+from aimppi.tools.render_episode import render
 
 EXE = os.environ.get("AIMPPI_EXE", "")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -1,4 +1,4 @@
-"""Smoke test of aimppi_tools/left_turn_grid.py: the first two runs of the
+"""Smoke test of aimppi/tools/left_turn_grid.py: the first two runs of the
 grid against the aimppi program (AIMPPI_EXE; skipped when unset)."""
 import os
 import re
@@ -7,15 +7,13 @@ import sys
 import unittest
 
 EXE = os.environ.get("AIMPPI_EXE", "")
-SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "aimppi_tools",
-                      "left_turn_grid.py")
 
 
 @unittest.skipUnless(EXE and os.path.isfile(EXE), "AIMPPI_EXE is not set to the aimppi program")
 class LeftTurnGridSmoke(unittest.TestCase):
     def grid(self, *args):
         """The first two runs of the grid: its three output lines."""
-        out = subprocess.run([sys.executable, SCRIPT, "--exe", EXE, *args, "--limit", "2",
+        out = subprocess.run([sys.executable, "-m", "aimppi.tools.left_turn_grid", "--exe", EXE, *args, "--limit", "2",
                               "--threads", "1"], capture_output=True, text=True, timeout=300)
         self.assertEqual(out.returncode, 0, out.stderr)
         lines = out.stdout.strip().splitlines()

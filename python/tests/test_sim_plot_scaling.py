@@ -1,4 +1,4 @@
-"""Smoke test of aimppi_tools.plot_scaling: --quick --cycles 2 against the
+"""Smoke test of aimppi.tools.plot_scaling: --quick --cycles 2 against the
 aimppi program (AIMPPI_EXE; skipped when unset) writes a PNG and a JSON with
 every sweep's points."""
 
@@ -20,7 +20,7 @@ class PlotScalingQuick(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             env = dict(os.environ, MPLBACKEND="Agg",
                        PYTHONPATH=PYTHON_DIR + os.pathsep + os.environ.get("PYTHONPATH", ""))
-            out = subprocess.run([sys.executable, "-m", "aimppi_tools.plot_scaling", "--exe", EXE,
+            out = subprocess.run([sys.executable, "-m", "aimppi.tools.plot_scaling", "--exe", EXE,
                                   "--out-dir", d, "--quick", "--cycles", "2", "--warmup", "1"],
                                  env=env, capture_output=True, text=True, timeout=120)
             self.assertEqual(out.returncode, 0, out.stderr)

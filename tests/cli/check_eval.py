@@ -2,7 +2,7 @@
 """Smoke test of `aimppi eval` and its figures: a few runs of two methods on
 two scenarios; the outputs must be complete and well-formed, a second call must
 resume (run nothing), other settings in the same folder must be refused, and
-python/aimppi_tools/eval_figures.py must draw every figure from the folder.
+python/aimppi/tools/eval_figures.py must draw every figure from the folder.
 
 usage: check_eval.py AIMPPI_EXECUTABLE WORK_DIR SOURCE_DIR
 """
@@ -218,8 +218,7 @@ class EvalSmoke(unittest.TestCase):
         figs = os.path.join(WORK, "eval_smoke_figures")
         shutil.rmtree(figs, ignore_errors=True)
         env = dict(os.environ, PYTHONPATH=os.path.join(SRC, "python"), MPLBACKEND="Agg")
-        r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "python", "aimppi_tools",
-                                                             "eval_figures.py"), self.out, figs],
+        r = subprocess.run(["/usr/bin/python3", "-m", "aimppi.tools.eval_figures", self.out, figs],
                            capture_output=True, text=True, timeout=600, env=env)
         self.assertEqual(r.returncode, 0, r.stderr)
         for sc in SCENARIOS:

@@ -1,5 +1,5 @@
 """Writes a C++/PyTorch parity fixture in the golden-fixture format of
-tests/engine/fixtures/README.md (python/aimppi_model/export.py), from a
+tests/engine/fixtures/README.md (python/aimppi/model/export.py), from a
 synthetic scene, so that the parity test also runs where no trained model
 and dataset exist.
 
@@ -15,14 +15,12 @@ import hashlib
 import json
 import os
 import shutil
-import sys
 
 import numpy as np
 import torch
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
-from aimppi_model import export  # noqa: E402
-from aimppi_model.model import Garpm  # noqa: E402
+from aimppi.model import export
+from aimppi.model.model import Garpm
 
 
 def synthetic_vocab(rng, size=128):

@@ -1,4 +1,4 @@
-// Parity with the PyTorch reference (python/aimppi_model) on the golden
+// Parity with the PyTorch reference (python/aimppi/model) on the golden
 // fixtures: tests/engine/fixtures/*.json in the format of
 // tests/engine/fixtures/README.md (AIMPPI_FIXTURES_DIR overrides the folder).
 // For each fixture, with the C++ engine:
@@ -368,7 +368,7 @@ TEST(Parity, GoldenFixtures) {
       FAIL() << "no *.json fixtures in " << fixtures_dir();
     }
     GTEST_SKIP() << "no *.json fixtures in " << fixtures_dir()
-                 << " yet (python -m aimppi_model.export writes them)";
+                 << " yet (python -m aimppi.model.export writes them)";
   }
   for (const fs::path& p : f) check_fixture(p);
 }

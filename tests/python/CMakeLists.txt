@@ -11,7 +11,7 @@ add_test(NAME python_sim
                  -p "test_sim_*.py" -v)
 set_tests_properties(python_sim PROPERTIES LABELS python TIMEOUT 300)
 
-# The PyTorch reference of the planning cycle (python/aimppi_reference,
+# The PyTorch reference of the planning cycle (python/aimppi/reference,
 # python/tests/test_reference_*.py): needs torch, numpy and scipy from Debian's
 # interpreter; its whole-cycle tests load models/garpm.safetensors.
 add_test(NAME python_reference

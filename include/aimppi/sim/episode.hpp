@@ -3,7 +3,7 @@
 // The log holds every vehicle's state per 0.1 s step plus what the ego's
 // controller reported. Files are NumPy .npz archives (uncompressed zip of .npy
 // arrays) that `numpy.load` reads directly; the arrays and the metadata are
-// described in docs/simulator.md and python/aimppi_tools/episode.py.
+// described in docs/simulator.md and python/aimppi/tools/episode.py.
 //
 // Thread-safety: values; write_episode() touches only its own file.
 #pragma once

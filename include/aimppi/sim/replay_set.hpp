@@ -1,7 +1,7 @@
 // The predictor's scoring situations: probing situations with the truth of
 // the counterfactual replay (sim/replay.hpp) under an assertive and a
 // passive ego plan. A learned predictor is scored on them by
-// `python3 -m aimppi_model.score` (docs/model_card.md): it sees the episode up
+// `python3 -m aimppi.model.score` (docs/model_card.md): it sees the episode up
 // to the situation's step and the ego's replayed future, and predicts whether
 // the ego goes first in front of the agent; the simulator says whether it did.
 //

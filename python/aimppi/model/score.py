@@ -1,7 +1,7 @@
 """The predictor scored against the simulator's counterfactual truth.
 
   build/release/apps/aimppi score-set --out DIR          # the situations (C++)
-  /usr/bin/python3 -m aimppi_model.score --model models/garpm.safetensors \
+  /usr/bin/python3 -m aimppi.model.score --model models/garpm.safetensors \
       --set DIR --out score.json
 
 Each situation of `aimppi score-set` is a probing ego 2 s after its first cue,
@@ -26,13 +26,12 @@ against the simulator's truth (`judge_agreement`).
 import argparse
 import json
 import os
-import sys
 import time
 
 import numpy as np
 import torch
 
-from . import data, fastenv, map_tokens, rollout
+from . import data, map_tokens, rollout
 from .tokens import STEPS_PER_TOKEN as TOKEN  # 0.1 s steps per token
 from .evaluate import HIST, _log, auc, history, project_s
 from .export import load_model
@@ -194,7 +193,7 @@ def score(model, set_dir, horizon=32, rollouts=16, top_k=16, temperature=1.0, se
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="aimppi_model.score")
+    p = argparse.ArgumentParser(prog="aimppi.model.score")
     p.add_argument("--model", default="models/garpm.safetensors")
     p.add_argument("--set", required=True, help="folder written by aimppi score-set")
     p.add_argument("--out", required=True)
@@ -218,5 +217,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    fastenv.reexec_fast("aimppi_model.score")
     main()

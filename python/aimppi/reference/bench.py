@@ -1,6 +1,6 @@
 """C++ planner against the PyTorch reference cycle, on the benchmark workloads.
 
-    /usr/bin/python3 -m aimppi_reference.bench [--workloads W-ref,W-large] [--threads 2]
+    /usr/bin/python3 -m aimppi.reference.bench [--workloads W-ref,W-large] [--threads 2]
         [--reps 3] [--cycles 10] [--warmup 3] [--exe build/release/apps/aimppi]
         [--quality-exe PATH] [--cpp-args=--fp32] [--torch-bf16] [--json]
 
@@ -28,7 +28,7 @@ AVX512_BF16) unless `--cpp-args=--fp32`; the PyTorch side in float32 unless
 `--torch-bf16` (the whole cycle under torch.autocast("cpu", bfloat16), what a
 PyTorch user would try for bf16).
 
-The PyTorch process runs with the environment python/aimppi_model/fastenv.py
+The PyTorch process runs with the environment python/aimppi/model/fastenv.py
 sets up (glibc malloc thresholds, OpenBLAS for libblas) and without
 OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE (shared/reference/toolchain_notes.md:
 they slow a current OpenBLAS); the C++ program gets the original environment.
@@ -40,27 +40,14 @@ import subprocess
 import sys
 import time
 
-_STRIP = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
-
-
-def _reexec():
-    """Re-run once with the fast environment; keep the original for the C++."""
-    if os.environ.get("AIMPPI_FASTENV") == "1":
-        return
-    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    from aimppi_model import fastenv
-    orig = json.dumps({k: os.environ[k] for k in os.environ})
-    os.environ["AIMPPI_REF_ORIG_ENV"] = orig
-    for k in _STRIP:
-        os.environ.pop(k, None)
-    os.environ["PYTHONPATH"] = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + \
-        os.pathsep + os.environ.get("PYTHONPATH", "")
-    fastenv.reexec_fast("aimppi_reference.bench")
+from aimppi import paths
+from aimppi.model import fastenv
 
 
 def _cpp_env():
-    raw = os.environ.get("AIMPPI_REF_ORIG_ENV")
-    return json.loads(raw) if raw else dict(os.environ)
+    """The environment the process started with (before aimppi.model's
+    fastenv changed it): the C++ program gets that one."""
+    return dict(fastenv.ORIGINAL_ENV)
 
 
 def _median(v):
@@ -115,19 +102,16 @@ def run_torch(model, workload, cycles, warmup, bf16=False):
 
 
 def main(argv=None):
-    _reexec()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.normpath(os.path.join(here, "..", ".."))
     ap.add_argument("--workloads", default="W-ref,W-large")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--cycles", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=3)
-    ap.add_argument("--exe", default=os.path.join(root, "build", "release", "apps", "aimppi"))
+    ap.add_argument("--exe", default=paths.default_exe())
     ap.add_argument("--quality-exe", default=None,
                     help="only for an aimppi bench whose JSON lacks the chosen-plan fields")
-    ap.add_argument("--model", default=os.path.join(root, "models", "garpm.safetensors"))
+    ap.add_argument("--model", default=paths.default_model())
     ap.add_argument("--cpp-args", default="",
                     help="extra arguments of aimppi bench, e.g. '--fp32'")
     ap.add_argument("--torch-bf16", action="store_true",

@@ -1,6 +1,6 @@
 """Evaluation on the held-out test split, written as a JSON of metrics.
 
-  /usr/bin/python3 -m aimppi_model.evaluate --model models/garpm.safetensors \
+  /usr/bin/python3 -m aimppi.model.evaluate --model models/garpm.safetensors \
       --data DIR --out metrics.json
 
 1. minADE / minFDE over 16 rollouts at 4 s (8 tokens) from 2 s of history, the
@@ -24,7 +24,7 @@ import time
 import numpy as np
 import torch
 
-from . import data, fastenv, map_tokens, rollout, tokens
+from . import data, map_tokens, rollout, tokens
 from .export import load_model
 
 HIST, FUT, DT = 4, 8, 0.1
@@ -291,7 +291,7 @@ def _log(name, i, n, t0):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="aimppi_model.evaluate")
+    p = argparse.ArgumentParser(prog="aimppi.model.evaluate")
     p.add_argument("--model", default="models/garpm.safetensors")
     p.add_argument("--data", required=True)
     p.add_argument("--out", required=True)
@@ -321,5 +321,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    fastenv.reexec_fast("aimppi_model.evaluate")
     main()

@@ -1,6 +1,6 @@
 """Model file and golden fixtures for the C++ engine.
 
-  /usr/bin/python3 -m aimppi_model.export --checkpoint CKPT --out models/garpm.safetensors \
+  /usr/bin/python3 -m aimppi.model.export --checkpoint CKPT --out models/garpm.safetensors \
       --data DIR --fixtures tests/engine/fixtures
 
 safetensors is written by hand (Debian 12 has no package): an 8-byte
@@ -58,7 +58,7 @@ def read_safetensors(path):
 
 
 def export_model(model, path, tolerance, training, ranges=None):
-    """ranges: the training ranges (aimppi_model.ranges) the planner checks
+    """ranges: the training ranges (aimppi.model.ranges) the planner checks
     scenes against; None leaves them out (the planner then checks nothing)."""
     tensors = {k: v.detach().numpy().astype(np.float32) for k, v in model.state_dict().items()}
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "arch": model.arch_json(),
@@ -164,7 +164,7 @@ def write_fixtures(model, model_path, files, out_dir, agents=4, steps=8, rollout
 
 def main(argv=None):
     from .train import load_checkpoint
-    p = argparse.ArgumentParser(prog="aimppi_model.export")
+    p = argparse.ArgumentParser(prog="aimppi.model.export")
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--out", default="models/garpm.safetensors")
     p.add_argument("--data", help="dataset root: the training ranges from its train split, "

@@ -1,7 +1,7 @@
 """Training CLI: vocabulary building, preprocessing and teacher-forced training.
 
-  /usr/bin/python3 -m aimppi_model.train vocab --data DIR --size 512 --out models/vocab.npz
-  /usr/bin/python3 -m aimppi_model.train fit --data DIR --vocab models/vocab.npz --out ckpt.pt
+  /usr/bin/python3 -m aimppi.model.train vocab --data DIR --size 512 --out models/vocab.npz
+  /usr/bin/python3 -m aimppi.model.train fit --data DIR --vocab models/vocab.npz --out ckpt.pt
 
 Loss: next-token cross-entropy (label smoothing 0.1) over every vehicle step
 whose next token is valid; the ego's targets are included (free mode).
@@ -16,7 +16,7 @@ import time
 import numpy as np
 import torch
 
-from . import data, fastenv, tokens
+from . import data, tokens
 from .model import Garpm, make_arch
 
 
@@ -184,7 +184,7 @@ def load_checkpoint(path):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="aimppi_model.train")
+    p = argparse.ArgumentParser(prog="aimppi.model.train")
     sub = p.add_subparsers(dest="cmd", required=True)
     v = sub.add_parser("vocab", help="k-disks vocabulary from the training split")
     v.add_argument("--data", required=True)
@@ -218,5 +218,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    fastenv.reexec_fast("aimppi_model.train")
     main()

@@ -7,7 +7,7 @@ once per planning cycle (reported separately, per map segment). A multiply-add
 is 2 FLOPs; LayerNorm, softmax, sigmoid and ReLU are counted at a few FLOPs
 per element.
 
-  /usr/bin/python3 -m aimppi_model.flops [--vocab V]
+  /usr/bin/python3 -m aimppi.model.flops [--vocab V]
 """
 import argparse
 import json
@@ -59,7 +59,7 @@ def count(arch, reassociated=False):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="aimppi_model.flops")
+    p = argparse.ArgumentParser(prog="aimppi.model.flops")
     p.add_argument("--vocab", type=int, default=512)
     a = p.parse_args(argv)
     arch = make_arch(vocab=a.vocab)

@@ -1,24 +1,20 @@
 """Renders an aimppi episode (.npz) to a PNG: lanes, barriers, every
 vehicle's box at a few instants, the ego's trajectory coloured by time.
 
-    /usr/bin/python3 python/aimppi_tools/render_episode.py EPISODE.npz OUT.png
+    PYTHONPATH=python /usr/bin/python3 -m aimppi.tools.render_episode EPISODE.npz OUT.png
 """
 
 import math
-import os
 import sys
 
-if __name__ == "__main__" and __package__ in (None, ""):
-    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-import matplotlib  # noqa: E402
+import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon
 
-from aimppi_tools.episode import load_episode  # noqa: E402
+from aimppi.tools.episode import load_episode
 
 MODE_COLOURS = ["#7f7f7f", "#2ca02c", "#1f77b4", "#d62728", "#ff7f0e"]
 MODE_NAMES = ["free", "yield", "follow ego", "block", "ignore"]

@@ -6,7 +6,7 @@ the bicycle rollout, the autoregressive token steps, the layers, the k-means
 iterations and the clusters), with the same algorithm and default options as
 the C++ planner (planner/mppi_core.cpp, planner/interaction.cpp,
 planner/clustering.cpp, graph/cycle_graph.cpp, kernels/scalar_*.cpp,
-include/aimppi/options.hpp). The predictor network is python/aimppi_model's
+include/aimppi/options.hpp). The predictor network is python/aimppi/model's
 (model.Garpm / model.StepRunner), loaded from the same models/garpm.safetensors.
 
 Stages of one cycle (docs/planner.md):
@@ -32,22 +32,19 @@ statistically, not bitwise, comparable. The k-means++ uniforms are the
 C++'s bit for bit (splitmix64 of (seed, centre)).
 """
 import math
-import os
-import sys
 import time
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))
-from aimppi_model import export, map_tokens, tokens  # noqa: E402
-from aimppi_model.model import StepRunner  # noqa: E402
+from aimppi import paths
+from aimppi.model import export, map_tokens, tokens
+from aimppi.model.model import StepRunner
 
-from .scene import VehicleParams, step_bicycle  # noqa: E402
+from .scene import VehicleParams, step_bicycle
 
-DEFAULT_MODEL = os.path.join(HERE, "..", "..", "models", "garpm.safetensors")
+DEFAULT_MODEL = paths.default_model()
 HISTORY_TOKENS = 2    # 1 s of history at the token level
 HISTORY_SAMPLES = 11  # poses at -1.0 .. 0 s
 STEPS_PER_TOKEN = tokens.STEPS_PER_TOKEN  # aimppi::kStepsPerToken

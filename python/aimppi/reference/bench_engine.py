@@ -1,10 +1,10 @@
-"""Times the PyTorch reference rollout (python/aimppi_model/rollout.py) at
+"""Times the PyTorch reference rollout (python/aimppi/model/rollout.py) at
 W-ref's batch: 128 rollouts (8 clusters x 16), 8 agents + ego, 8 future token
 steps from 2 history steps, ~200 map segments, top-8 sampling, ego
 teacher-forced: the batch bench/bench_engine.cpp times in C++.
 
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \\
-        /usr/bin/python3 python/bench_torch_engine.py [--threads N] [--repeat R] [--model FILE]
+        /usr/bin/python3 -m aimppi.reference.bench_engine [--threads N] [--repeat R] [--model FILE]
 
 (Unset those two variables for this command alone: they slow a current
 OpenBLAS, see shared/reference/toolchain_notes.md.) Prints one JSON line:
@@ -16,15 +16,13 @@ import argparse
 import json
 import os
 import struct
-import sys
 import time
 
 import numpy as np
 import torch
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-from aimppi_model import map_tokens, model as model_mod, rollout, tokens  # noqa: E402
+from aimppi import paths
+from aimppi.model import map_tokens, model as model_mod, rollout, tokens
 
 
 def load(path):
@@ -78,7 +76,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--model", default=os.path.join(HERE, "..", "models", "garpm.safetensors"))
+    ap.add_argument("--model", default=paths.default_model())
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     m = load(a.model) if os.path.exists(a.model) else random_model()

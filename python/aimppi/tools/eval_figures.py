@@ -1,6 +1,6 @@
 """Figures of an `aimppi eval` output folder (docs/evaluation.md).
 
-    /usr/bin/python3 python/aimppi_tools/eval_figures.py EVAL_DIR OUT_DIR \
+    PYTHONPATH=python /usr/bin/python3 -m aimppi.tools.eval_figures EVAL_DIR OUT_DIR \
         [--model models/garpm.safetensors]
 
 1. snapshots_<scenario>.png: top-down snapshots of the same run (the most
@@ -24,17 +24,15 @@ import json
 import os
 import sys
 
-if __name__ == "__main__" and __package__ in (None, ""):
-    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-import matplotlib  # noqa: E402
+import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from aimppi_tools.episode import load_episode  # noqa: E402
-from aimppi_tools.render_episode import draw_episode  # noqa: E402
+from aimppi import paths
+from aimppi.tools.episode import load_episode
+from aimppi.tools.render_episode import draw_episode
 
 LABELS = {"ours": "Ours", "b1": "Baseline 1", "b2": "Baseline 2", "b3": "Baseline 3",
           "b4": "Baseline 4", "tracking": "Tracking only"}
@@ -164,8 +162,8 @@ def intent_curves(eval_dir, records, scenario, runs, out, times=None):
 def probing_predictions(eval_dir, records, scenario, run, model_path, out, rollouts=16):
     """Assertive vs passive ego plan from the logged state 1 s before the ego
     reaches the hold line (or 2 s in), the target agent's rollouts under each."""
-    from aimppi_model import data, evaluate, map_tokens
-    from aimppi_model.export import load_model
+    from aimppi.model import data, evaluate, map_tokens
+    from aimppi.model.export import load_model
 
     p = log_path(eval_dir, records, scenario, "ours", run)
     if p is None:
@@ -263,8 +261,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("eval_dir")
     ap.add_argument("out_dir")
-    ap.add_argument("--model", default=os.path.join(os.path.dirname(__file__), "..", "..",
-                                                    "models", "garpm.safetensors"))
+    ap.add_argument("--model", default=paths.default_model())
     ap.add_argument("--snapshot-run", type=int, default=None,
                     help="run shown in the snapshots (default: the last, least cooperative)")
     ap.add_argument("--no-model", action="store_true", help="skip the figure that needs torch")

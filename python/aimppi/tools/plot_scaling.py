@@ -1,6 +1,6 @@
 """Scaling curves of the interaction-aware planning cycle (aimppi bench).
 
-    /usr/bin/python3 -m aimppi_tools.plot_scaling [--exe build/release/apps/aimppi]
+    /usr/bin/python3 -m aimppi.tools.plot_scaling [--exe build/release/apps/aimppi]
         [--out-dir docs/figures/scaling] [--cycles 20] [--warmup 3] [--quick]
         [--bench-args=--fp32]
 
@@ -42,6 +42,8 @@ import subprocess
 import sys
 import time
 
+from aimppi import paths
+
 BASE = {"samples": 1024, "clusters": 8, "rollouts": 16, "agents": 8, "threads": 2}
 QUICK_BASE = {"samples": 256, "clusters": 2, "rollouts": 8, "agents": 2, "threads": 1}
 
@@ -65,8 +67,7 @@ QUICK_POINTS = {
 
 
 def default_exe():
-    here = os.path.dirname(os.path.abspath(__file__))
-    return os.path.normpath(os.path.join(here, "..", "..", "build", "release", "apps", "aimppi"))
+    return paths.default_exe()
 
 
 def x_of(sweep, p):

@@ -3,7 +3,7 @@
 driver cooperative (run 0, c = 1) and one with every driver non-cooperative
 (run 19, c = 0), logged by the aimppi program and drawn by render_episode.
 
-    /usr/bin/python3 python/aimppi_tools/panel_figures.py [--exe build/release/apps/aimppi]
+    PYTHONPATH=python /usr/bin/python3 -m aimppi.tools.panel_figures [--exe build/release/apps/aimppi]
         [--out-dir docs/figures/panel] [--scenarios adjacent-merge,...] [--policies ...]
 
 Writes OUT_DIR/<scenario>_<policy>_c1.png and _c0.png and prints one line per
@@ -16,20 +16,17 @@ import subprocess
 import sys
 import tempfile
 
-if __name__ == "__main__" and __package__ in (None, ""):
-    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from aimppi_tools.episode import load_episode  # noqa: E402
-from aimppi_tools.render_episode import render  # noqa: E402
+from aimppi import paths
+from aimppi.tools.episode import load_episode
+from aimppi.tools.render_episode import render
 
 RUNS = {"c1": (1000, 1.0), "c0": (1019, 0.0)}  # standard sweep runs 0 and 19
 
 
 def main(argv=None):
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.normpath(os.path.join(here, "..", ".."))
+    root = paths.source_root() or os.getcwd()
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--exe", default=os.path.join(root, "build", "release", "apps", "aimppi"))
+    ap.add_argument("--exe", default=paths.default_exe())
     ap.add_argument("--out-dir", default=os.path.join(root, "docs", "figures", "panel"))
     ap.add_argument("--scenarios", default="adjacent-merge,onramp-merge,left-turn")
     ap.add_argument("--policies", default="overconfident,wait,probe")

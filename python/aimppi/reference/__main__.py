@@ -1,20 +1,14 @@
-"""python3 -m aimppi_reference [--workload W-ref|W-large] [--cycles N] [--threads T]
+"""python3 -m aimppi.reference [--workload W-ref|W-large] [--cycles N] [--threads T]
 
 Runs N closed-loop cycles of the PyTorch reference planner on a workload and
 prints, per cycle, the time of each stage and the chosen plan's costs.
-The benchmark against the C++ planner is `python3 -m aimppi_reference.bench`."""
+The benchmark against the C++ planner is `python3 -m aimppi.reference.bench`."""
 import argparse
 import json
-import os
 import sys
 
 
 def main(argv=None):
-    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    from aimppi_model import fastenv
-    os.environ["PYTHONPATH"] = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + \
-        os.pathsep + os.environ.get("PYTHONPATH", "")
-    fastenv.reexec_fast("aimppi_reference")
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--workload", default="W-ref")
     ap.add_argument("--cycles", type=int, default=5)

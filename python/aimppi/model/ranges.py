@@ -1,6 +1,6 @@
 """The training ranges of a data set: what the planner checks each scene against.
 
-Written into the model file's metadata by `aimppi_model.export --data DIR`
+Written into the model file's metadata by `aimppi.model.export --data DIR`
 (key "training_ranges", a JSON string; docs/planner.md, "Outside the
 training ranges"). Measured over every 0.1 s step of the training split's
 episodes, positions as the planner sees them: the ego's state (x, y), the
@@ -14,7 +14,7 @@ agents' box centres.
                       never touch each other, so the minimum is a real state
   agents_max          most agents within agent_radius at one step
 
-  /usr/bin/python3 -m aimppi_model.ranges --data DIR   # prints the JSON
+  /usr/bin/python3 -m aimppi.model.ranges --data DIR   # prints the JSON
 """
 import argparse
 import json
@@ -62,7 +62,7 @@ def training_ranges(files, radius=AGENT_RADIUS):
 
 def main(argv=None):
     from . import data
-    p = argparse.ArgumentParser(prog="aimppi_model.ranges")
+    p = argparse.ArgumentParser(prog="aimppi.model.ranges")
     p.add_argument("--data", required=True)
     a = p.parse_args(argv)
     files = [f for f in data.episode_files(a.data) if data.split_of(f) == "train"]

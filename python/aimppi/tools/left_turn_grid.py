@@ -1,6 +1,6 @@
 """A grid of one-car left turns: does the planner wait for a car that will not yield?
 
-    /usr/bin/python3 python/aimppi_tools/left_turn_grid.py [--exe build/release/apps/aimppi]
+    PYTHONPATH=python /usr/bin/python3 -m aimppi.tools.left_turn_grid [--exe build/release/apps/aimppi]
         [--model models/garpm.safetensors] [--threads 2] [--limit N] [--waiting [--seeds N]]
         [-- extra run options]
 
@@ -31,13 +31,13 @@ import tempfile
 
 import numpy as np
 
+from aimppi import paths
+
 
 def main(argv=None):
-    here = os.path.dirname(os.path.abspath(__file__))
-    root = os.path.normpath(os.path.join(here, "..", ".."))
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--exe", default=os.path.join(root, "build", "release", "apps", "aimppi"))
-    ap.add_argument("--model", default=os.path.join(root, "models", "garpm.safetensors"))
+    ap.add_argument("--exe", default=paths.default_exe())
+    ap.add_argument("--model", default=paths.default_model())
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--limit", type=int, default=0, help="only the first N runs (smoke test)")
     ap.add_argument("--waiting", action="store_true", help="the waiting-at-the-lane-edge grid")
