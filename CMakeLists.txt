@@ -13,6 +13,7 @@ option(AIMPPI_BUILD_BENCH "Build the benchmarks" ${_aimppi_top})
 option(AIMPPI_BUILD_APPS "Build the aimppi command-line program" ${_aimppi_top})
 option(AIMPPI_INSTALL "Generate install rules and the CMake package" ${_aimppi_top})
 option(AIMPPI_SIMD "Build the xsimd kernel variants (off: scalar kernels only)" ON)
+option(AIMPPI_BUILD_PYTHON "Build the Python module aimppi._core (needs pybind11-dev)" ${_aimppi_top})
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -39,13 +40,27 @@ add_library(aimppi INTERFACE)
 add_library(aimppi::aimppi ALIAS aimppi)
 target_link_libraries(aimppi INTERFACE aimppi_graph)
 
-if(AIMPPI_BUILD_APPS OR AIMPPI_BUILD_TESTS OR AIMPPI_BUILD_BENCH)
+if(AIMPPI_BUILD_APPS OR AIMPPI_BUILD_TESTS OR AIMPPI_BUILD_BENCH OR AIMPPI_BUILD_PYTHON)
   # What the CLI's bench, the benchmarks and the tests share beyond the
   # public API (bench/support/gemm_rate.hpp).
   add_subdirectory(bench/support)
 endif()
-if(AIMPPI_BUILD_APPS)
+if(AIMPPI_BUILD_APPS OR AIMPPI_BUILD_PYTHON)
   add_subdirectory(apps)
+endif()
+if(AIMPPI_BUILD_PYTHON)
+  # Debian's interpreter, the one with python3-numpy and python3-torch.
+  set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python of the module")
+  find_package(pybind11 CONFIG REQUIRED)
+  # Where `cmake --install` puts the package: Debian's python3 finds
+  # <prefix>/lib/python3/dist-packages for the prefix /usr, and
+  # <prefix>/lib/python3.X/dist-packages for /usr/local.
+  execute_process(COMMAND ${PYTHON_EXECUTABLE} -c
+                  "import sys; print('lib/python%d.%d/dist-packages' % sys.version_info[:2])"
+                  OUTPUT_VARIABLE _aimppi_pydir OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(AIMPPI_PYTHON_INSTALL_DIR "${_aimppi_pydir}" CACHE STRING
+      "Install folder of the Python package, relative to the prefix")
+  add_subdirectory(python/core)
 endif()
 if(AIMPPI_BUILD_TESTS)
   enable_testing()

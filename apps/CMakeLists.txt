@@ -1,12 +1,19 @@
-# The aimppi command-line program: every apps/*.cpp is one piece of it.
+# The aimppi command-line program: every apps/*.cpp is one piece of it. All
+# but main.cpp form a static library that the Python module (python/core)
+# also links, for the evaluation's tasks and records (eval_run.hpp).
 file(GLOB _app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(aimppi_cli ${_app_sources})
-set_target_properties(aimppi_cli PROPERTIES OUTPUT_NAME aimppi)
-target_link_libraries(aimppi_cli PRIVATE aimppi_graph aimppi_sim aimppi_bench_support
-                                         nlohmann_json::nlohmann_json TBB::tbb)
-target_compile_definitions(aimppi_cli PRIVATE
+list(REMOVE_ITEM _app_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(aimppi_cli_lib STATIC ${_app_sources})
+target_include_directories(aimppi_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(aimppi_cli_lib PUBLIC aimppi_graph aimppi_sim aimppi_bench_support
+                                            nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(aimppi_cli_lib PRIVATE
   AIMPPI_SOURCE_PYTHON_DIR="${PROJECT_SOURCE_DIR}/python"
   AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+aimppi_warnings(aimppi_cli_lib)
+add_executable(aimppi_cli main.cpp)
+set_target_properties(aimppi_cli PROPERTIES OUTPUT_NAME aimppi)
+target_link_libraries(aimppi_cli PRIVATE aimppi_cli_lib)
 aimppi_warnings(aimppi_cli)
 if(AIMPPI_INSTALL)
   include(GNUInstallDirs)

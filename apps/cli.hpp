@@ -40,6 +40,10 @@ class Args {
   std::map<std::string, std::string> values_;
 };
 
+// Parses `argv` (without the program and command names) as `aimppi` does:
+// its value-less switches (--json, --no-logs, the planner's) are known.
+Args parse_command_args(const std::vector<std::string>& argv);
+
 // The contents of a text file; a UsageError naming --flag when it cannot be read.
 std::string read_text_file(const std::string& path, const std::string& flag);
 

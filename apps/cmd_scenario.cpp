@@ -164,8 +164,7 @@ int run_scenario(const Args& args) {
   }
   int plot_status = 0;
   if (!plot.empty()) {
-    plot_status =
-        run_python_module("aimppi.tools.render_episode", {log_path, plot});
+    plot_status = run_python_module("aimppi.tools.render_episode", {log_path, plot});
     if (temp_log) std::filesystem::remove(log_path);
     if (plot_status != 0) {
       std::cerr << "aimppi run: --plot " << plot << ": the renderer failed (exit status "

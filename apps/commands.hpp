@@ -26,5 +26,6 @@ int panel(const Args& args);
 int replay(const Args& args);
 // `aimppi options`: the planner's option table (--json: with the defaults).
 int options(const Args& args);
+int plan(const Args& args);
 
 }  // namespace aimppi::cli

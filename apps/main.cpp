@@ -36,6 +36,8 @@ commands:
             cooperativeness of one agent, from the same state (aimppi replay --help)
   score-set the predictor's scoring situations: probing situations replayed
             under an assertive and a passive plan (aimppi score-set --help)
+  plan      plans one scene given as JSON and prints the plan
+              --scene FILE.json (aimppi plan --help)
   options   the planner's options: defaults, bounds, units, flags
               --json            as JSON (aimppi options --help)
   help      this text
@@ -65,9 +67,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    std::vector<std::string> switches = {"json", "help", "quiet", "no-logs", "no-shadow"};
-    switches.insert(switches.end(), planner_switch_names().begin(), planner_switch_names().end());
-    const Args args = Args::parse(argc, argv, 2, switches);
+    const Args args = parse_command_args(std::vector<std::string>(argv + 2, argv + argc));
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");
       return scenario == "path-tracking" ? run_path_tracking(args) : run_scenario(args);
@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
     if (cmd == "replay") return replay(args);
     if (cmd == "score-set") return score_set(args);
     if (cmd == "options") return options(args);
+    if (cmd == "plan") return plan(args);
     std::cerr << "aimppi: unknown command '" << cmd << "' (see aimppi --help)\n";
     return 2;
   } catch (const UsageError& e) {

@@ -81,6 +81,14 @@ void apply_planner_args(const Args& args, PlannerOptions* options) {
   }
 }
 
+Args parse_command_args(const std::vector<std::string>& argv) {
+  std::vector<std::string> switches = {"json", "help", "quiet", "no-logs", "no-shadow"};
+  switches.insert(switches.end(), planner_switch_names().begin(), planner_switch_names().end());
+  std::vector<char*> ptrs;
+  for (const auto& a : argv) ptrs.push_back(const_cast<char*>(a.c_str()));
+  return Args::parse(static_cast<int>(ptrs.size()), ptrs.data(), 0, switches);
+}
+
 PlannerOptions planner_options(const Args& args, const std::string& default_method) {
   PlannerOptions opt;
   opt.prediction.model_path = default_model_path();

@@ -18,7 +18,8 @@ std::string find_python_dir() {
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     const fs::path installed = exe.parent_path() / ".." / "share" / "aimppi" / "python";
-    if (fs::exists(installed / "aimppi" / "__init__.py")) return installed.lexically_normal().string();
+    if (fs::exists(installed / "aimppi" / "__init__.py"))
+      return installed.lexically_normal().string();
   }
   return AIMPPI_SOURCE_PYTHON_DIR;
 }
@@ -32,8 +33,7 @@ int run_python_module(const std::string& module, const std::vector<std::string>&
   // this installation or source tree is the one run.
   const std::string dir = find_python_dir();
   const char* old_path = std::getenv("PYTHONPATH");
-  const std::string path =
-      old_path != nullptr && *old_path != '\0' ? dir + ":" + old_path : dir;
+  const std::string path = old_path != nullptr && *old_path != '\0' ? dir + ":" + old_path : dir;
   std::vector<std::string> argv_s{python, "-m", module};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;

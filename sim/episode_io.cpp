@@ -43,11 +43,19 @@ json vehicle_json(const VehicleParams& v) {
 
 Status write_episode(const std::string& path, const Scenario& sc, const EpisodeLog& log,
                      const std::string& extra_meta_json) {
+  NpzWriter w;
+  if (Status st = episode_archive(sc, log, extra_meta_json, &w); !st) return st;
+  return w.write(path);
+}
+
+Status episode_archive(const Scenario& sc, const EpisodeLog& log,
+                       const std::string& extra_meta_json, NpzWriter* out) {
+  NpzWriter& w = *out;
+  w = NpzWriter();
   const std::size_t K = static_cast<std::size_t>(log.num_steps);
   const std::size_t N = static_cast<std::size_t>(log.num_agents);
   const std::size_t C = log.report_channels.size();
   const std::size_t P = static_cast<std::size_t>(log.plan_points);
-  NpzWriter w;
   w.add_f64("time", {K}, log.time);
 
   std::vector<double> ego, box, ctrl;
@@ -158,7 +166,7 @@ Status write_episode(const std::string& path, const Scenario& sc, const EpisodeL
   }
   // NaN is not JSON: nlohmann writes it as null, which Python reads as None.
   w.add_text("meta", meta.dump());
-  return w.write(path);
+  return Status::ok();
 }
 
 }  // namespace aimppi::sim

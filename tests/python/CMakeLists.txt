@@ -19,3 +19,18 @@ add_test(NAME python_reference
                  /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/python/tests
                  -p "test_reference_*.py" -v)
 set_tests_properties(python_reference PROPERTIES LABELS python TIMEOUT 600)
+
+# The compiled module aimppi._core and the Dask sweep (python/tests/test_core_*.py,
+# pytest from Debian's python3-pytest): the package from the source tree with
+# the module from the build tree; python/tests for the sweep test's helper
+# module, which the Dask workers import.
+if(TARGET aimppi_python AND TARGET aimppi_cli)
+  add_test(NAME python_core
+           COMMAND ${CMAKE_COMMAND} -E env
+                   PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PROJECT_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/python/tests
+                   AIMPPI_EXE=$<TARGET_FILE:aimppi_cli> MPLBACKEND=Agg
+                   /usr/bin/python3 -m pytest -q -p no:cacheprovider -W ignore::DeprecationWarning
+                   ${PROJECT_SOURCE_DIR}/python/tests/test_core_module.py
+                   ${PROJECT_SOURCE_DIR}/python/tests/test_core_sweep.py)
+  set_tests_properties(python_core PROPERTIES LABELS python TIMEOUT 900)
+endif()

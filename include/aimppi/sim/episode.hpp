@@ -90,6 +90,12 @@ Status run_episode(const Scenario& scenario, EgoController& controller, const Ru
 Status write_episode(const std::string& path, const Scenario& scenario, const EpisodeLog& log,
                      const std::string& extra_meta_json = "");
 
+class NpzWriter;
+// The same archive in memory (what write_episode writes; the Python module's
+// episodes read it without a file). *out is replaced.
+Status episode_archive(const Scenario& scenario, const EpisodeLog& log,
+                       const std::string& extra_meta_json, NpzWriter* out);
+
 // Geometry shared by the world and the metrics.
 Box ego_box(const VehicleParams& vp, const EgoState& s);
 // The merged criterion at one state: box centre past scenario.merge_s on the

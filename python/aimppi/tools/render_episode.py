@@ -118,9 +118,10 @@ def draw_episode(ax, ep, snapshots=5, legend=True, colorbar=True):
     ax.set_ylabel("y [m]")
 
 
-def main(argv):
+def main(argv=None):
+    argv = sys.argv if argv is None else argv
     if len(argv) != 3:
-        sys.stderr.write("usage: render_episode.py EPISODE.npz OUT.png\n")
+        sys.stderr.write("usage: python3 -m aimppi.tools.render_episode EPISODE.npz OUT.png\n")
         return 2
     try:
         ep = load_episode(argv[1])

@@ -1,0 +1,100 @@
+"""pytest tests of aimppi.sweep on a LocalCluster of two worker processes on
+the loopback interface: the records equal `aimppi eval`'s, a worker killed
+mid-sweep loses and duplicates nothing, a raising task is recorded as
+failed and the sweep goes on, and a second run resumes the folder."""
+import json
+import os
+import signal
+import subprocess
+
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+from aimppi import sweep  # noqa: E402
+
+EXE = os.environ.get("AIMPPI_EXE", "")
+pytestmark = pytest.mark.skipif(not (EXE and os.path.isfile(EXE)), reason="AIMPPI_EXE is not set")
+
+EVAL = ["--scenarios", "onramp-merge,left-turn", "--methods", "b3,ours", "--runs", "3",
+        "--samples", "128", "--clusters", "2", "--rollouts", "4", "--no-shadow", "--no-logs"]
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = sweep.make_client(workers=2)
+    yield c
+    cluster = c.cluster
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval")
+    r = subprocess.run([EXE, "eval", "--out", str(out), "--jobs", "2"] + EVAL,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return records(out)
+
+
+def records(folder):
+    with open(os.path.join(folder, "runs.jsonl")) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def by_key(recs):
+    return {(r["scenario"], r["method"], r["seed"]): r for r in recs}
+
+
+def test_killed_worker_loses_and_duplicates_nothing(client, reference, tmp_path):
+    killed = []
+
+    def kill_one(index, rec):
+        if not killed:
+            pids = client.run(os.getpid)
+            pid = sorted(pids.values())[0]
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    tables, complete, failed = sweep.run_folder(client, ["--out", str(tmp_path)] + EVAL,
+                                                on_record=kill_one)
+    assert killed and complete and failed == 0
+    recs = records(tmp_path)
+    keys = [(r["scenario"], r["method"], r["seed"]) for r in recs]
+    assert len(keys) == len(set(keys)) == len(reference)
+    ref = by_key(reference)
+    for k, r in by_key(recs).items():
+        assert r["metrics"] == ref[k]["metrics"], k
+        assert r["settings_id"] == ref[k]["settings_id"]
+    with open(os.path.join(tmp_path, "tables.md")) as f:
+        assert "| b3 |" in f.read()
+
+
+def test_raising_task_is_recorded_and_resumed(client, reference, tmp_path):
+    from sweep_helpers import failing_task
+    argv = ["--out", str(tmp_path)] + EVAL
+    _, complete, failed = sweep.run_folder(client, argv, task=failing_task)
+    assert failed == 1 and not complete
+    recs = records(tmp_path)
+    errors = [r for r in recs if "error" in r]
+    assert len(recs) == len(reference) and len(errors) == 1
+    assert "planted failure of task 1" in errors[0]["error"]
+    # As in an eval folder, the failed record is final; without its line
+    # the next run runs that task alone and completes the folder.
+    with open(os.path.join(tmp_path, "runs.jsonl"), "w") as f:
+        f.writelines(json.dumps(r) + "\n" for r in recs if "error" not in r)
+    _, complete, failed = sweep.run_folder(client, argv)
+    assert complete and failed == 0
+    assert by_key(records(tmp_path)).keys() == by_key(reference).keys()
+    assert len(records(tmp_path)) == len(reference)
+
+
+def test_ship_model(client, reference, tmp_path):
+    _, complete, failed = sweep.run_folder(
+        client, ["--out", str(tmp_path), "--scenarios", "onramp-merge"] + EVAL[2:],
+        ship_model=True)
+    assert complete and failed == 0
+    ref = by_key(reference)
+    for k, r in by_key(records(tmp_path)).items():
+        assert r["metrics"] == ref[k]["metrics"]
