@@ -18,6 +18,8 @@ three scenario families with randomised geometry, density, speeds,
 cooperativeness and ego policies, split train/val/test by seed.
   --out DIR         output folder (created)
   --episodes N      number of episodes (default 3000)
+  --first-index I   the episodes I .. I + N - 1 of the set (a shard; default 0):
+                    the same files as those of the whole set
   --seed S          data set seed (default 1)
   --threads T       worker threads (default 0: all cores); the files do not
                     depend on it
@@ -31,12 +33,14 @@ int gen_data(const Args& args) {
     std::cout << kGenDataHelp;
     return 0;
   }
-  args.reject_unknown({"out", "episodes", "seed", "threads", "json", "quiet", "help"});
+  args.reject_unknown(
+      {"out", "episodes", "first-index", "seed", "threads", "json", "quiet", "help"});
   sim::DataGenOptions o;
   o.out_dir = args.get_string("out", "");
   if (o.out_dir.empty()) throw UsageError{"--out DIR is required"};
   o.episodes = static_cast<int>(args.get_int("episodes", o.episodes, 1, 10000000));
   o.seed = static_cast<std::uint64_t>(args.get_int("seed", 1, 0, 1LL << 62));
+  o.first_index = static_cast<int>(args.get_int("first-index", 0, 0, 10000000));
   o.threads = static_cast<int>(args.get_int("threads", 0, 0, 1024));
   const bool quiet = args.flag("quiet");
 

@@ -7,6 +7,7 @@
 
 #include "aimppi/planner.hpp"
 #include "commands.hpp"
+#include "metrics_json.hpp"
 #include "planner_args.hpp"
 #include "scene_json.hpp"
 
@@ -23,9 +24,7 @@ planner, as a caller replanning on an unchanged scene would, and prints the
 last plan: status, controls, trajectory, costs and intents.
 )";
 
-nlohmann::json num(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
+const auto num = number_or_null;
 
 nlohmann::json plan_json(const Plan& plan) {
   nlohmann::json j;

@@ -5,13 +5,9 @@
 
 namespace aimppi::cli {
 
-namespace {
-
 nlohmann::json number_or_null(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
-
-}  // namespace
 
 nlohmann::json metrics_json(const sim::Metrics& m) {
   return {

@@ -10,4 +10,7 @@ namespace aimppi::cli {
 
 nlohmann::json metrics_json(const sim::Metrics& m);
 
+// A number as JSON, null when it is NaN or infinite.
+nlohmann::json number_or_null(double v);
+
 }  // namespace aimppi::cli

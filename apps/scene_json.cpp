@@ -4,18 +4,17 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "metrics_json.hpp"
+
 namespace aimppi::cli {
 
 namespace {
 
 using nlohmann::json;
 
-constexpr const char* kAgentTypes[] = {"vehicle", "cyclist", "pedestrian", "static"};
-constexpr const char* kLaneTypes[] = {"main", "ramp", "turn", "oncoming"};
-
-json num(double v) {
-  return std::isfinite(v) ? json(v) : json(nullptr);
-}
+const auto& kAgentTypes = kAgentTypeNames;
+const auto& kLaneTypes = kLaneTypeNames;
+const auto num = number_or_null;
 
 json ego_json(const EgoState& e) {
   return json::array({num(e.x), num(e.y), num(e.heading), num(e.speed), num(e.steering)});

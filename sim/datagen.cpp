@@ -25,6 +25,10 @@ Status DataGenOptions::validate() const {
   if (episodes < 1 || episodes > 10000000)
     return Status::format(StatusCode::kInvalidOption,
                           "datagen.episodes = %d: must be in [1, 10000000]", episodes);
+  if (first_index < 0 || first_index > 10000000 - episodes)
+    return Status::format(StatusCode::kInvalidOption,
+                          "datagen.first_index = %d: must be in [0, 10000000 - episodes]",
+                          first_index);
   if (threads < 0 || threads > 1024)
     return Status::format(StatusCode::kInvalidOption, "datagen.threads = %d: must be in [0, 1024]",
                           threads);
@@ -209,7 +213,7 @@ Status generate_dataset(const DataGenOptions& o, const std::function<void(int, i
     tbb::parallel_for(tbb::blocked_range<int>(0, o.episodes, 1),
                       [&](const tbb::blocked_range<int>& r) {
                         for (int i = r.begin(); i != r.end(); ++i) {
-                          rows[static_cast<std::size_t>(i)] = run_one(o, i);
+                          rows[static_cast<std::size_t>(i)] = run_one(o, o.first_index + i);
                           std::lock_guard<std::mutex> lock(mu);
                           ++finished;
                           if (progress) progress(finished, o.episodes);
@@ -219,7 +223,7 @@ Status generate_dataset(const DataGenOptions& o, const std::function<void(int, i
   // The first failure by index, so the reported error does not depend on scheduling.
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].status) {
-      return Status::format(rows[i].status.code(), "episode %zu: %s", i,
+      return Status::format(rows[i].status.code(), "episode %zu: %s", i + o.first_index,
                             std::string(rows[i].status.message()).c_str());
     }
   }
@@ -231,7 +235,7 @@ Status generate_dataset(const DataGenOptions& o, const std::function<void(int, i
   for (int i = 0; i < o.episodes; ++i) {
     const Row& r = rows[static_cast<std::size_t>(i)];
     manifest += r.line;
-    const EpisodeSpec spec = draw_episode_spec(o, i);
+    const EpisodeSpec spec = draw_episode_spec(o, o.first_index + i);
     (spec.split == "train" ? sum.train : spec.split == "val" ? sum.val : sum.test)++;
     sum.per_scenario[static_cast<int>(spec.config.kind)]++;
     sum.per_policy[static_cast<int>(spec.policy)]++;
@@ -246,6 +250,7 @@ Status generate_dataset(const DataGenOptions& o, const std::function<void(int, i
   info["format"] = "aimppi-dataset";
   info["version"] = 1;
   info["episodes"] = o.episodes;
+  if (o.first_index > 0) info["first_index"] = o.first_index;  // a shard (aimppi.sweep gen-data)
   info["seed"] = o.seed;
   info["dt"] = 0.1;
   info["splits"] = {{"train", sum.train}, {"val", sum.val}, {"test", sum.test}};

@@ -147,7 +147,8 @@ Status episode_archive(const Scenario& sc, const EpisodeLog& log,
         {{"agent_id", o.agent_id}, {"step", o.step}, {"cooperativeness", o.cooperativeness}});
   }
   meta["agent_mode_names"] = {"free", "yield", "follow_ego", "block", "ignore"};
-  meta["lane_type_names"] = {"main", "ramp", "turn", "oncoming"};
+  meta["lane_type_names"] =
+      std::vector<std::string>(std::begin(kLaneTypeNames), std::end(kLaneTypeNames));
   meta["task"] = sc.task == TaskKind::kTurn ? "turn" : "merge";
   meta["ego_start_lane"] = sc.ego_start_lane;
   meta["target_lane"] = sc.target_lane;

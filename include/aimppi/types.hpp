@@ -50,6 +50,8 @@ enum class AgentType : std::uint8_t {
   // distance to passing traffic was ever measured.
   kStatic = 3,
 };
+// The names of the agent types, in enum order (the JSON and Python forms).
+inline constexpr const char* kAgentTypeNames[] = {"vehicle", "cyclist", "pedestrian", "static"};
 
 // An observed agent: its recent history at a fixed 0.1 s spacing, oldest first;
 // history.back() is the current pose.
@@ -62,6 +64,8 @@ struct AgentTrack {
 };
 
 enum class LaneType : std::uint8_t { kMain = 0, kRamp = 1, kTurn = 2, kOncoming = 3 };
+// The names of the lane types, in enum order (logs, the JSON and Python forms).
+inline constexpr const char* kLaneTypeNames[] = {"main", "ramp", "turn", "oncoming"};
 
 // One lane of the lane-level map: its centreline as a polyline in driving
 // direction, a constant width and the lanes it leads into.

@@ -3,6 +3,8 @@
     python3 -m aimppi.sweep --out DIR [--scheduler tcp://HOST:PORT] [--workers N]
         [--grid NAME='--mppi.samples 512 --risk.sigma 0.5' ...] [--ship-model]
         [aimppi eval arguments: --set drawn --runs 100 --scenarios ... --methods ...]
+    python3 -m aimppi.sweep --out DIR [--scheduler ...] gen-data --episodes N
+        [--shard-size 100] [--seed S]
 
 runs the tasks of `aimppi eval` (scenarios x methods x seeds, with the same
 arguments) as Dask tasks, one episode each: by default on an embedded
@@ -13,6 +15,9 @@ deterministic: the same seeds give the same metrics); the folder resumes
 like an eval folder and gets the same tables.md and summary.json. Each
 --grid point (a name and option flags added to the eval arguments) is an
 eval folder of its own, OUT/NAME.
+
+`gen-data` writes the training set of `aimppi gen-data` as shards, one task
+each (gen_data below).
 
 Faults: a worker that dies takes its running tasks with it; the scheduler
 runs them again elsewhere, and a record is written only when a result
@@ -135,6 +140,80 @@ def run_folder(client, argv, ship_model=False, task=run_task, on_record=None, st
     return tables, complete, failed
 
 
+def generate_shard(out_dir, episodes, first_index, seed):
+    """One shard of a training set on a worker: its summary (dict)."""
+    summary = _core.sim.generate_dataset(out_dir, episodes, first_index, seed, 1)
+    return dict(summary, first_index=first_index, folder=os.path.basename(out_dir))
+
+
+def gen_data(client, out, episodes, shard_size, seed=1, stream=sys.stderr):
+    """The training set of `aimppi gen-data --episodes N --seed S` as shards
+    of `shard_size` episodes, one Dask task each, in OUT/shard_IIIIIII (the
+    first episode's index): the same episode files as the unsharded set
+    (aimppi.model's loaders read every .npz under OUT). Finished shards (with
+    their dataset.json) are kept; OUT/shards.json lists them all. Returns
+    the number of failed shards."""
+    from distributed import as_completed
+    os.makedirs(out, exist_ok=True)
+    futures, done = {}, []
+    for first in range(0, episodes, shard_size):
+        n = min(shard_size, episodes - first)
+        folder = os.path.join(out, "shard_%07d" % first)
+        info = os.path.join(folder, "dataset.json")
+        if os.path.isfile(info):
+            with open(info) as f:
+                meta = json.load(f)
+            if meta.get("episodes") == n and meta.get("seed") == seed:
+                done.append({"first_index": first, "folder": os.path.basename(folder),
+                             "episodes": n})
+                continue
+        f = client.submit(generate_shard, folder, n, first, seed,
+                          key="aimppi-gen-%d-%d-%d" % (seed, first, n), pure=False)
+        futures[f] = first
+    stream.write("aimppi.sweep gen-data: %d shards, %d already done, %d to run\n"
+                 % (len(done) + len(futures), len(done), len(futures)))
+    progress = Progress(len(futures), stream)
+    failed = 0
+    for f in as_completed(list(futures)):
+        first = futures.pop(f)
+        try:
+            done.append(f.result())
+            progress.step(False)
+        except Exception as e:
+            stream.write("\nshard %d failed: %s: %s\n" % (first, type(e).__name__, e))
+            failed += 1
+            progress.step(True)
+    done.sort(key=lambda d: d["first_index"])
+    with open(os.path.join(out, "shards.json"), "w") as f:
+        json.dump({"format": "aimppi-dataset-shards", "episodes": episodes, "seed": seed,
+                   "shard_size": shard_size, "complete": failed == 0, "shards": done}, f, indent=2)
+    return failed
+
+
+def _gen_data_main(argv, client_args):
+    ap = argparse.ArgumentParser(prog="python3 -m aimppi.sweep gen-data",
+                                 description="aimppi gen-data as shards on Dask")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--episodes", type=int, required=True)
+    ap.add_argument("--shard-size", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+    if a.episodes < 1 or a.shard_size < 1:
+        ap.error("--episodes and --shard-size must be at least 1")
+    client = make_client(*client_args)
+    try:
+        return 1 if gen_data(client, a.out, a.episodes, a.shard_size, a.seed) else 0
+    finally:
+        _close(client, client_args[0])
+
+
+def _close(client, scheduler):
+    cluster = client.cluster if not scheduler else None
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
 def make_client(scheduler=None, workers=None):
     """A Client of the cluster at `scheduler`, or of a new LocalCluster with
     `workers` single-threaded worker processes (default: one per core)."""
@@ -160,6 +239,8 @@ def main(argv=None):
     ap.add_argument("--ship-model", action="store_true",
                     help="send the model file to the workers (for workers on other machines)")
     a, eval_args = ap.parse_known_args(argv)
+    if eval_args[:1] == ["gen-data"]:
+        return _gen_data_main(eval_args[1:] + ["--out", a.out], (a.scheduler, a.workers))
     points = []
     for g in a.grid:
         name, sep, flags = g.partition("=")
@@ -183,10 +264,7 @@ def main(argv=None):
         sys.stderr.write("aimppi.sweep: %s\n" % e)
         status = 2
     finally:
-        cluster = client.cluster if not a.scheduler else None
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        _close(client, a.scheduler)
     return status
 
 

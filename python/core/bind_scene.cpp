@@ -102,8 +102,8 @@ int read_kind(const py::handle& v, const char* const (&names)[N], const std::str
   throw py::value_error(what + ": must be one of " + list + " (or its index)");
 }
 
-constexpr const char* kAgentTypes[] = {"vehicle", "cyclist", "pedestrian", "static"};
-constexpr const char* kLaneTypes[] = {"main", "ramp", "turn", "oncoming"};
+const auto& kAgentTypes = kAgentTypeNames;
+const auto& kLaneTypes = kLaneTypeNames;
 
 void read_agents(SceneHolder& h, const py::object& agents, const py::object& ids,
                  const py::object& sizes, const py::object& types) {

@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "aimppi/sim/datagen.hpp"
 #include "aimppi/sim/episode.hpp"
 #include "aimppi/sim/metrics.hpp"
 #include "aimppi/sim/npz.hpp"
@@ -86,6 +87,37 @@ py::tuple run(const std::string& config_json, const std::string& policy, const p
                         py::bytes(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
+// A training data set, or a shard of one (aimppi gen-data): its summary.
+py::dict generate(const std::string& out_dir, int episodes, int first_index, std::uint64_t seed,
+                  int threads) {
+  sim::DataGenOptions o;
+  o.out_dir = out_dir;
+  o.episodes = episodes;
+  o.first_index = first_index;
+  o.seed = seed;
+  o.threads = threads;
+  if (Status s = o.validate(); !s) throw py::value_error(std::string(s.message()));
+  sim::DataGenSummary sum;
+  Status s;
+  {
+    py::gil_scoped_release release;
+    s = sim::generate_dataset(o, nullptr, &sum);
+  }
+  if (!s) throw std::runtime_error("gen-data: " + std::string(s.message()));
+  py::dict d;
+  d["episodes"] = sum.episodes;
+  d["train"] = sum.train;
+  d["val"] = sum.val;
+  d["test"] = sum.test;
+  d["task_done"] = sum.task_done;
+  d["collisions"] = sum.collisions;
+  d["deadlocks"] = sum.deadlocks;
+  d["steps"] = sum.steps;
+  d["bytes"] = sum.bytes;
+  d["seconds"] = sum.seconds;
+  return d;
+}
+
 }  // namespace
 
 void bind_sim(py::module_& m) {
@@ -111,6 +143,10 @@ void bind_sim(py::module_& m) {
       },
       py::arg("config"), py::arg("base_seed") = sim::kDrawnBaseSeed, py::arg("runs") = 100,
       "The drawn set of a configuration: run i has seed base_seed + i, each agent's c drawn.");
+  m.def("generate_dataset", &generate, py::arg("out_dir"), py::arg("episodes"),
+        py::arg("first_index") = 0, py::arg("seed") = 1, py::arg("threads") = 1,
+        "Writes episodes first_index .. first_index + episodes - 1 of the training set of "
+        "`seed` to out_dir (as aimppi gen-data; GIL released); returns the summary.");
   m.def("run", &run, py::arg("config"), py::arg("policy") = std::string(),
         py::arg("options") = py::dict(),
         "One closed-loop episode (GIL released): (metrics JSON, the .npz archive's bytes).");

@@ -98,3 +98,20 @@ def test_ship_model(client, reference, tmp_path):
     ref = by_key(reference)
     for k, r in by_key(records(tmp_path)).items():
         assert r["metrics"] == ref[k]["metrics"]
+
+
+def test_gen_data_shards_equal_the_whole_set(client, tmp_path):
+    whole, sharded = tmp_path / "whole", tmp_path / "sharded"
+    r = subprocess.run([EXE, "gen-data", "--out", str(whole), "--episodes", "7", "--seed", "5",
+                        "--threads", "1", "--quiet"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == 0
+    a = {p.relative_to(whole): p.read_bytes() for p in whole.glob("*/*.npz")}
+    b = {p.relative_to(p.parents[2]).relative_to(p.relative_to(p.parents[2]).parts[0]): p.read_bytes()
+         for p in sharded.glob("shard_*/*/*.npz")}
+    assert len(a) == 7 and a == b
+    with open(sharded / "shards.json") as f:
+        shards = json.load(f)
+    assert shards["complete"] and [s["first_index"] for s in shards["shards"]] == [0, 3, 6]
+    # A second run keeps the finished shards.
+    assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == 0

@@ -106,6 +106,38 @@ class Cli(unittest.TestCase):
             self.assertEqual(r.stdout.strip(), "", args)
 
 
+    def test_plan_scene(self):
+        scene = {"time": 0.0, "ego": [0, 0.2, 0, 5, 0],
+                 "route": {"path": [[x, 0.0] for x in range(0, 80, 2)], "target_speed": 8},
+                 "agents": [], "lanes": []}
+        path = os.path.join(WORK, "plan_scene.json")
+        with open(path, "w") as f:
+            json.dump(scene, f)
+        r = run("plan", "--scene", path, "--method", "tracking", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        plan = json.loads(r.stdout)
+        self.assertEqual(plan["status"], "ok")
+        self.assertEqual(len(plan["trajectory"]), len(plan["controls"]) + 1)
+        # A NaN state (null) is the flagged fallback: exit status 1, the plan printed.
+        scene["ego"][0] = None
+        with open(path, "w") as f:
+            json.dump(scene, f)
+        r = run("plan", "--scene", path, "--method", "tracking", "--json")
+        self.assertEqual(r.returncode, 1)
+        self.assertTrue(json.loads(r.stdout)["fallback"])
+        for text, needle in [("{", "not valid JSON"), ('{"ego": [1]}', "ego must be an array of 5"),
+                             ('{"ego": [0, 0, 0, 0, 0], "agents": [{"type": "bus"}]}',
+                              "agents[0].type must be one of vehicle|cyclist|pedestrian|static")]:
+            with open(path, "w") as f:
+                f.write(text)
+            r = run("plan", "--scene", path)
+            self.assertEqual(r.returncode, 2, text)
+            self.assertIn(needle, r.stderr, text)
+        r = run("plan")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--scene", r.stderr)
+
+
 if __name__ == "__main__":
     EXE, WORK = sys.argv[1], sys.argv[2]
     unittest.main(argv=[sys.argv[0], "-v"])

@@ -19,6 +19,21 @@ if(AIMPPI_INSTALL)
   set_tests_properties(package_consumer_build PROPERTIES FIXTURES_REQUIRED aimppi_consumer_configured
                        FIXTURES_SETUP aimppi_consumer_built)
   set_tests_properties(package_consumer_run PROPERTIES FIXTURES_REQUIRED aimppi_consumer_built)
-  set_tests_properties(package_install package_consumer_configure package_consumer_build
-                       package_consumer_run PROPERTIES LABELS package RUN_SERIAL TRUE)
+  set(_package_tests package_install package_consumer_configure package_consumer_build
+                     package_consumer_run)
+  if(TARGET aimppi_python)
+    # The installed Python package alone (no source tree on the path) imports
+    # and plans.
+    set(_pydir ${_prefix}/${AIMPPI_PYTHON_INSTALL_DIR})
+    add_test(NAME package_python_import
+             COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${_pydir}
+                     /usr/bin/python3 -c "import aimppi, aimppi.sim, numpy as np; \
+assert aimppi.__file__.startswith('${_pydir}'), aimppi.__file__; \
+r = np.stack([np.linspace(0, 50, 51), np.zeros(51)], 1); \
+p = aimppi.Planner(method='tracking').plan(aimppi.Scene([0, 0, 0, 5], r)); \
+assert p.usable and p.controls.shape[1] == 2; print('installed', aimppi.__file__)")
+    set_tests_properties(package_python_import PROPERTIES FIXTURES_REQUIRED aimppi_installed)
+    list(APPEND _package_tests package_python_import)
+  endif()
+  set_tests_properties(${_package_tests} PROPERTIES LABELS package RUN_SERIAL TRUE)
 endif()

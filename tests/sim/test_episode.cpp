@@ -180,6 +180,36 @@ TEST(DataGen, SameFilesWhateverTheThreadCount) {
   fs::remove_all(base);
 }
 
+TEST(DataGen, AShardHoldsTheWholeSetsFiles) {
+  DataGenOptions o;
+  o.episodes = 5;
+  o.seed = 5;
+  o.threads = 1;
+  const auto base = fs::path(testing::TempDir()) / "aimppi_datagen_shard_test";
+  fs::remove_all(base);
+  o.out_dir = (base / "whole").string();
+  ASSERT_TRUE(generate_dataset(o, nullptr, nullptr).is_ok());
+  DataGenOptions shard = o;
+  shard.out_dir = (base / "shard").string();
+  shard.first_index = 3;
+  shard.episodes = 2;
+  ASSERT_TRUE(generate_dataset(shard, nullptr, nullptr).is_ok());
+  int files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(base / "shard")) {
+    if (e.path().extension() != ".npz") continue;
+    ++files;
+    const auto rel = fs::relative(e.path(), base / "shard");
+    EXPECT_TRUE(rel.filename() == "ep_0000003.npz" || rel.filename() == "ep_0000004.npz") << rel;
+    EXPECT_EQ(slurp(e.path()), slurp(base / "whole" / rel)) << rel;
+  }
+  EXPECT_EQ(files, 2);
+  shard.first_index = 10000000 - 1;
+  EXPECT_EQ(shard.validate().code(), StatusCode::kInvalidOption);
+  shard.first_index = -1;
+  EXPECT_EQ(shard.validate().code(), StatusCode::kInvalidOption);
+  fs::remove_all(base);
+}
+
 TEST(DataGen, SpecsAreDrawnFromTheSeedAndSplitBySeed) {
   DataGenOptions o;
   o.seed = 9;

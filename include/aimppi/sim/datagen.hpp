@@ -27,6 +27,10 @@ namespace aimppi::sim {
 struct DataGenOptions {
   std::string out_dir;  // created if missing
   int episodes = 3000;  // 1..10,000,000
+  // Index of the first episode: a shard of a bigger set holds the episodes
+  // first_index .. first_index + episodes - 1 of it, the same files as the
+  // whole set's (names and seeds follow the index). [0, 10,000,000 - episodes]
+  int first_index = 0;
   std::uint64_t seed = 1;
   int threads = 0;                   // 0: all cores
   double validation_fraction = 0.1;  // [0, 0.5]
