@@ -221,6 +221,11 @@ def make_client(scheduler=None, workers=None):
     if scheduler:
         return Client(scheduler)
     n = workers or os.cpu_count() or 1
+    # The workers' statistical profiler wakes every 10 ms; with every core
+    # running an episode it takes their time (measured: 2 workers on 2 cores,
+    # 1.30x the wall time of aimppi eval --jobs 2 with it, 1.21x without;
+    # docs/performance.md). Off unless the environment says otherwise.
+    os.environ.setdefault("DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED", "False")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=None)
     return Client(cluster)
