@@ -138,6 +138,16 @@ Status InteractionStage::Impl::encode_map(const Scene& scene, const Point2& orig
     return Status(StatusCode::kEmptyInput,
                   "scene.map is empty: the interaction-aware methods need the lanes");
   }
+  for (std::size_t l = 0; l < scene.map->lanes.size(); ++l) {
+    const Lane& lane = scene.map->lanes[l];
+    if (!std::isfinite(lane.width) || lane.width <= 0.0 || !std::isfinite(lane.speed_limit) ||
+        lane.speed_limit < 0.0) {
+      return Status::format(StatusCode::kInvalidInput,
+                            "scene.map lane %d (id %d): width %g m must be finite and > 0, "
+                            "speed limit %g m/s finite and >= 0",
+                            static_cast<int>(l), lane.id, lane.width, lane.speed_limit);
+    }
+  }
   int count = 0;
   if (Status s = engine::segment_map(*scene.map, origin.x, origin.y, all_segments, &count); !s) {
     return s;

@@ -57,6 +57,9 @@ Status MppiCore::prepare(const Scene& scene) {
                           scene.ego.x, scene.ego.y, scene.ego.heading, scene.ego.speed,
                           scene.ego.steering);
   }
+  if (!std::isfinite(scene.time)) {
+    return Status::format(StatusCode::kInvalidInput, "scene.time = %g: must be finite", scene.time);
+  }
   if (!std::isfinite(scene.route.target_speed) || scene.route.target_speed < 0.0) {
     return Status::format(StatusCode::kInvalidInput,
                           "scene.route.target_speed = %g: must be finite and >= 0",

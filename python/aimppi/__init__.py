@@ -17,6 +17,8 @@ __path__ = pkgutil.extend_path(__path__, __name__)
 try:
     from ._core import (Plan, Planner, Scene, option_table, options_from_dict,  # noqa: F401
                         options_to_dict, __version__)
+    from . import _core as _c, paths as _paths
+    _c._set_default_model(_paths.default_model())
 except ImportError as _e:  # the pure-Python parts work without the build
     _core_error = _e
 

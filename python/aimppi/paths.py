@@ -16,13 +16,21 @@ def source_root():
 
 def default_model():
     """The shipped predictor: $AIMPPI_MODEL, else models/garpm.safetensors of
-    the source tree, else <prefix>/share/aimppi/models/garpm.safetensors."""
+    the source tree, else <prefix>/share/aimppi/models/garpm.safetensors of
+    the installation that holds this package (or of sys.prefix)."""
     env = os.environ.get("AIMPPI_MODEL")
     if env:
         return env
     root = source_root()
     if root:
         return os.path.join(root, "models", "garpm.safetensors")
+    # Installed by CMake: <prefix>/lib/python3.X/dist-packages/aimppi beside
+    # <prefix>/share/aimppi/models.
+    prefix = os.path.normpath(os.path.join(_PKG, "..", "..", "..", ".."))
+    for base in (prefix, sys.prefix):
+        path = os.path.join(base, "share", "aimppi", "models", "garpm.safetensors")
+        if os.path.isfile(path):
+            return path
     return os.path.join(sys.prefix, "share", "aimppi", "models", "garpm.safetensors")
 
 

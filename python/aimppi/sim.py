@@ -12,6 +12,8 @@ same arrays as the .npz logs of `aimppi run --log` and `aimppi eval`, and
 """
 import io
 import json
+import math
+import operator
 
 import numpy as np
 
@@ -55,9 +57,15 @@ def scenario(family, overrides=None, seed=None, coop=None):
     `aimppi run --seed --coop`. ValueError names a bad key or value."""
     cfg = json.loads(_core.sim.config(family, _text(overrides)))
     if seed is not None:
-        cfg["seed"] = int(seed)
+        seed = operator.index(seed)  # TypeError for 1.5
+        if not 0 <= seed <= 2**62:
+            raise ValueError("seed = %d: must be in [0, 2^62]" % seed)
+        cfg["seed"] = seed
     if coop is not None:
-        cfg.setdefault("agents", {})["cooperativeness"] = [float(coop), float(coop)]
+        coop = float(coop)
+        if not (math.isfinite(coop) and 0.0 <= coop <= 1.0):
+            raise ValueError("coop = %r: must be in [0, 1]" % coop)
+        cfg.setdefault("agents", {})["cooperativeness"] = [coop, coop]
     return json.loads(_core.sim.normalise(json.dumps(cfg)))
 
 
@@ -89,6 +97,8 @@ def run(config, method="ours", policy=None, options=None):
     it runs. Returns an Episode."""
     if isinstance(config, str):
         config = scenario(config)
+    if policy is not None and options:
+        raise ValueError("options are the planner's: a built-in policy takes none")
     opts = dict(options or {})
     if policy is None:
         opts.setdefault("method", method)

@@ -56,15 +56,24 @@ def _model_file(data):
     return _MODELS[digest]
 
 
-def run_task(argv, index, model=None):
-    """One task on a worker: its runs.jsonl record (JSON text)."""
+def run_task(argv, index, model=None, settings_id=None):
+    """One task on a worker: its runs.jsonl record (JSON text). With
+    `settings_id` (the driver's), a worker whose evaluation differs (another
+    model file or scenarios folder) raises instead of writing records the
+    folder would drop."""
     argv = list(argv)
     if model is not None:
         argv += ["--model", _model_file(model)]
     key = tuple(argv)
     if key not in _RUNS:
         _RUNS[key] = _core.eval.EvalRun(argv)
-    return _RUNS[key].run(index)
+    run = _RUNS[key]
+    if settings_id is not None and run.settings_id != settings_id:
+        raise RuntimeError(
+            "the worker's evaluation settings differ from the driver's (settings id %s, not %s): "
+            "another model file or scenarios folder on this worker (--ship-model sends the "
+            "model)" % (run.settings_id, settings_id))
+    return run.run(index)
 
 
 def _failed_record(task, settings_id, error):
@@ -111,7 +120,7 @@ def run_folder(client, argv, ship_model=False, task=run_task, on_record=None, st
     futures = {}
     for i in pending:
         key = "aimppi-%s-%s" % (run.settings_id, tasks[i]["key"])
-        f = client.submit(task, list(argv), i, model, key=key, pure=False)
+        f = client.submit(task, list(argv), i, model, run.settings_id, key=key, pure=False)
         futures[f] = i
     progress = Progress(len(pending), stream)
     failed = 0
@@ -142,8 +151,17 @@ def run_folder(client, argv, ship_model=False, task=run_task, on_record=None, st
 
 def generate_shard(out_dir, episodes, first_index, seed):
     """One shard of a training set on a worker: its summary (dict)."""
-    summary = _core.sim.generate_dataset(out_dir, episodes, first_index, seed, 1)
-    return dict(summary, first_index=first_index, folder=os.path.basename(out_dir))
+    _core.sim.generate_dataset(out_dir, episodes, first_index, seed, 1)
+    with open(os.path.join(out_dir, "dataset.json")) as f:
+        meta = json.load(f)
+    return dict(_shard_summary(meta), first_index=first_index,
+                folder=os.path.basename(out_dir))
+
+
+def _shard_summary(meta):
+    """A shard's entry in shards.json, from its dataset.json."""
+    return {k: meta[k] for k in ("episodes", "splits", "task_done", "collisions", "deadlocks",
+                                 "steps", "episode_bytes") if k in meta}
 
 
 def gen_data(client, out, episodes, shard_size, seed=1, stream=sys.stderr):
@@ -152,7 +170,8 @@ def gen_data(client, out, episodes, shard_size, seed=1, stream=sys.stderr):
     first episode's index): the same episode files as the unsharded set
     (aimppi.model's loaders read every .npz under OUT). Finished shards (with
     their dataset.json) are kept; OUT/shards.json lists them all. Returns
-    the number of failed shards."""
+    {"failed", "kept", "ran"}: the shards that failed, were already there
+    and were written now."""
     from distributed import as_completed
     os.makedirs(out, exist_ok=True)
     futures, done = {}, []
@@ -163,15 +182,17 @@ def gen_data(client, out, episodes, shard_size, seed=1, stream=sys.stderr):
         if os.path.isfile(info):
             with open(info) as f:
                 meta = json.load(f)
-            if meta.get("episodes") == n and meta.get("seed") == seed:
-                done.append({"first_index": first, "folder": os.path.basename(folder),
-                             "episodes": n})
+            if (meta.get("episodes") == n and meta.get("seed") == seed
+                    and meta.get("first_index", 0) == first):
+                done.append(dict(_shard_summary(meta), first_index=first,
+                                 folder=os.path.basename(folder)))
                 continue
         f = client.submit(generate_shard, folder, n, first, seed,
                           key="aimppi-gen-%d-%d-%d" % (seed, first, n), pure=False)
         futures[f] = first
+    kept = len(done)
     stream.write("aimppi.sweep gen-data: %d shards, %d already done, %d to run\n"
-                 % (len(done) + len(futures), len(done), len(futures)))
+                 % (kept + len(futures), kept, len(futures)))
     progress = Progress(len(futures), stream)
     failed = 0
     for f in as_completed(list(futures)):
@@ -187,7 +208,7 @@ def gen_data(client, out, episodes, shard_size, seed=1, stream=sys.stderr):
     with open(os.path.join(out, "shards.json"), "w") as f:
         json.dump({"format": "aimppi-dataset-shards", "episodes": episodes, "seed": seed,
                    "shard_size": shard_size, "complete": failed == 0, "shards": done}, f, indent=2)
-    return failed
+    return {"failed": failed, "kept": kept, "ran": len(done) - kept}
 
 
 def _gen_data_main(argv, client_args):
@@ -202,7 +223,7 @@ def _gen_data_main(argv, client_args):
         ap.error("--episodes and --shard-size must be at least 1")
     client = make_client(*client_args)
     try:
-        return 1 if gen_data(client, a.out, a.episodes, a.shard_size, a.seed) else 0
+        return 1 if gen_data(client, a.out, a.episodes, a.shard_size, a.seed)["failed"] else 0
     finally:
         _close(client, client_args[0])
 

@@ -1,6 +1,7 @@
 // aimppi.Planner and aimppi.Plan. plan() releases the GIL while the C++
 // planner runs, so planners on other Python threads run in parallel.
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "aimppi/planner.hpp"
@@ -98,16 +99,38 @@ PyPlan to_python(const Plan& plan) {
   return p;
 }
 
-// Options from a positional dict and keyword arguments (these win).
+// Options from a positional dict and keyword arguments: a keyword's group
+// dict is merged into the positional one field by field, a keyword wins.
 PlannerOptions gather(const py::object& options, const py::kwargs& kwargs) {
   py::dict all;
   if (!options.is_none()) {
-    if (!py::isinstance<py::dict>(options)) throw py::type_error("options must be a dict");
+    if (!py::isinstance<py::dict>(options)) {
+      throw py::type_error("options must be a dict, got " +
+                           std::string(py::str(py::type::of(options).attr("__name__"))));
+    }
     for (const auto& item : options.cast<py::dict>()) all[item.first] = item.second;
   }
-  for (const auto& item : kwargs) all[item.first] = item.second;
+  for (const auto& item : kwargs) {
+    if (all.contains(item.first) && py::isinstance<py::dict>(all[item.first]) &&
+        py::isinstance<py::dict>(item.second)) {
+      py::dict merged;
+      for (const auto& f : all[item.first].cast<py::dict>()) merged[f.first] = f.second;
+      for (const auto& f : item.second.cast<py::dict>()) merged[f.first] = f.second;
+      all[item.first] = merged;
+    } else {
+      all[item.first] = item.second;
+    }
+  }
   return options_from_dict(all);
 }
+
+// The Python Planner: the C++ planner and a lock, so that threads sharing
+// one planner take turns (the C++ planner returns a reference to its own
+// plan, which the next cycle overwrites: it is copied under the lock).
+struct PyPlanner {
+  std::unique_ptr<Planner> planner;
+  std::mutex mutex;
+};
 
 }  // namespace
 
@@ -156,7 +179,7 @@ costs {tracking, speed, effort, terminal, risk, total}; times (ms per stage).)")
                std::to_string(p.controls.shape(0)) + " controls>";
       });
 
-  py::class_<Planner>(m, "Planner", R"(The aimppi planner (docs/planner.md).
+  const std::string planner_doc = std::string(R"(The aimppi planner (docs/planner.md).
 
 Planner(options=None, **kwargs): options a nested dict mirroring
 PlannerOptions ({'mppi': {'samples': 512}, 'method': 'b1'}) or dotted keys
@@ -166,42 +189,55 @@ lists every field with its default, bounds and unit. An unknown key or a
 value out of range raises ValueError naming the field and its range.
 The model file (prediction.model_path) is loaded here; if that fails,
 setup_status says why and every plan is the flagged fallback.
-One planner plans on one thread at a time; use one per thread.)")
+Threads sharing one planner take turns; one planner per thread plans in
+parallel.
+
+Every option, with its default, bounds and unit (SI; angles in rad):
+)") + options_help();
+  py::class_<PyPlanner>(m, "Planner", planner_doc.c_str())
       .def(py::init([](const py::object& options, const py::kwargs& kwargs) {
              const PlannerOptions o = gather(options, kwargs);
+             auto p = std::make_unique<PyPlanner>();
              py::gil_scoped_release release;
-             return std::make_unique<Planner>(o);
+             p->planner = std::make_unique<Planner>(o);
+             return p;
            }),
            py::arg("options") = py::none())
       .def(
           "plan",
-          [](Planner& p, const SceneHolder& scene) {
-            const Plan* plan = nullptr;
+          [](PyPlanner& p, const SceneHolder& scene) {
+            Plan plan;
             {
               py::gil_scoped_release release;
-              plan = &p.plan(scene.scene);
+              std::lock_guard<std::mutex> lock(p.mutex);
+              plan = p.planner->plan(scene.scene);
             }
-            return to_python(*plan);
+            return to_python(plan);
           },
           py::arg("scene"),
           "Plans one cycle on `scene` (the GIL is released meanwhile). Bad input gives the "
           "flagged fallback plan, not an exception.")
       .def(
-          "reset", [](Planner& p) { return std::string(p.reset().message()); },
+          "reset",
+          [](PyPlanner& p) {
+            py::gil_scoped_release release;
+            std::lock_guard<std::mutex> lock(p.mutex);
+            return std::string(p.planner->reset().message());
+          },
           "Forgets the warm start and the cycle count.")
       .def_property_readonly(
           "setup_status",
-          [](const Planner& p) {
-            const Status& s = p.setup_status();
+          [](const PyPlanner& p) {
+            const Status& s = p.planner->setup_status();
             return s ? std::string("ok")
                      : std::string(to_string(s.code())) + ": " + std::string(s.message());
           },
           "'ok', or why setup failed (every plan is then the fallback).")
       .def_property_readonly(
-          "options", [](const Planner& p) { return options_to_dict(p.options()); },
+          "options", [](const PyPlanner& p) { return options_to_dict(p.planner->options()); },
           "The options in use, as a nested dict.")
-      .def_property_readonly("kernel_isa",
-                             [](const Planner& p) { return std::string(p.kernel_isa()); });
+      .def_property_readonly(
+          "kernel_isa", [](const PyPlanner& p) { return std::string(p.planner->kernel_isa()); });
 }
 
 }  // namespace aimppi::py_core

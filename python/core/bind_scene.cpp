@@ -2,7 +2,9 @@
 // checked here (ValueError / TypeError naming the argument); values are not:
 // NaN or infinite states reach the planner, which returns its flagged
 // fallback plan, as in C++.
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,15 @@ std::string shape_text(const py::array& a) {
   std::string s = "(";
   for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
   return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// A sequence as a list; TypeError naming `what` for anything else.
+py::list as_list(const py::handle& obj, const std::string& what) {
+  if (py::isinstance<py::str>(obj) || !py::isinstance<py::iterable>(obj)) {
+    throw py::type_error(what + " must be a sequence, got " +
+                         std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  return py::list(py::reinterpret_borrow<py::object>(obj));
 }
 
 // A real-valued array (float, int or unsigned) as doubles; TypeError otherwise.
@@ -83,6 +94,28 @@ std::vector<double> per_item(const py::object& obj, std::size_t n, double fallba
   return std::vector<double>(a.data(), a.data() + n);
 }
 
+// One id per item (int32 integers), or 0-based / 1-based counting when absent.
+std::vector<std::int32_t> read_ids(const py::object& obj, std::size_t n, int first,
+                                   const char* what) {
+  std::vector<std::int32_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::int32_t>(first + i);
+  if (obj.is_none()) return ids;
+  const py::list list = as_list(obj, what);
+  if (list.size() != n) {
+    throw py::value_error(std::string(what) + ": expected " + std::to_string(n) + " ids, got " +
+                          std::to_string(list.size()));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    long long v = 0;
+    if (!is_py_integer(list[i]) || !py_integer_in(list[i], INT32_MIN, INT32_MAX, &v)) {
+      throw py::value_error(std::string(what) + "[" + std::to_string(i) + "] = " +
+                            py_repr(list[i]) + ": must be an integer in [-2^31, 2^31 - 1]");
+    }
+    ids[i] = static_cast<std::int32_t>(v);
+  }
+  return ids;
+}
+
 template <std::size_t N>
 int read_kind(const py::handle& v, const char* const (&names)[N], const std::string& what) {
   if (py::isinstance<py::str>(v)) {
@@ -90,9 +123,8 @@ int read_kind(const py::handle& v, const char* const (&names)[N], const std::str
     for (std::size_t i = 0; i < N; ++i) {
       if (s == names[i]) return static_cast<int>(i);
     }
-  } else if (!py::isinstance<py::bool_>(v) && PyIndex_Check(v.ptr())) {
-    const long long i = v.cast<long long>();
-    if (i >= 0 && i < static_cast<long long>(N)) return static_cast<int>(i);
+  } else if (long long i = 0; is_py_integer(v) && py_integer_in(v, 0, N - 1, &i)) {
+    return static_cast<int>(i);
   }
   std::string list;
   for (std::size_t i = 0; i < N; ++i) {
@@ -112,10 +144,7 @@ void read_agents(SceneHolder& h, const py::object& agents, const py::object& ids
   need_shape(a, {-1, -1, -1}, "agents", "(agents, history, 3+) [x, y, heading(, speed)]", 3);
   const py::ssize_t n = a.shape(0), hist = a.shape(1), cols = a.shape(2);
   if (n > 0 && hist < 1) throw py::value_error("agents: the history needs at least one pose");
-  std::vector<double> id_v = per_item(ids, static_cast<std::size_t>(n), 0.0, "agent_ids");
-  if (ids.is_none()) {
-    for (py::ssize_t i = 0; i < n; ++i) id_v[i] = static_cast<double>(i + 1);
-  }
+  const std::vector<std::int32_t> id_v = read_ids(ids, static_cast<std::size_t>(n), 1, "agent_ids");
   std::vector<double> length(static_cast<std::size_t>(n), 4.8), width(length.size(), 2.0);
   if (!sizes.is_none()) {
     const Array s = real_array(sizes, "agent_sizes");
@@ -124,7 +153,7 @@ void read_agents(SceneHolder& h, const py::object& agents, const py::object& ids
   }
   py::list type_list;
   if (!types.is_none()) {
-    type_list = py::list(types);
+    type_list = as_list(types, "agent_types");
     if (static_cast<py::ssize_t>(type_list.size()) != n) {
       throw py::value_error("agent_types: expected " + std::to_string(n) + " entries, got " +
                             std::to_string(type_list.size()));
@@ -132,7 +161,7 @@ void read_agents(SceneHolder& h, const py::object& agents, const py::object& ids
   }
   for (py::ssize_t i = 0; i < n; ++i) {
     AgentTrack t;
-    t.id = static_cast<std::int32_t>(id_v[i]);
+    t.id = id_v[i];
     t.length = length[i];
     t.width = width[i];
     if (!types.is_none()) {
@@ -159,31 +188,31 @@ void read_lanes(SceneHolder& h, const py::object& lanes, const py::object& width
                 const py::object& ids, const py::object& successors, const py::object& types,
                 const py::object& limits) {
   if (lanes.is_none()) return;
-  const py::list list(lanes);
+  const py::list list = as_list(lanes, "lanes");
   const std::size_t n = list.size();
   const std::vector<double> w = per_item(widths, n, 3.5, "lane_widths");
   const std::vector<double> v = per_item(limits, n, 13.9, "lane_speed_limits");
-  std::vector<double> id_v = per_item(ids, n, 0.0, "lane_ids");
-  if (ids.is_none()) {
-    for (std::size_t i = 0; i < n; ++i) id_v[i] = static_cast<double>(i);
-  }
+  const std::vector<std::int32_t> id_v = read_ids(ids, n, 0, "lane_ids");
   py::list succ, kinds;
   if (!successors.is_none()) {
-    succ = py::list(successors);
+    succ = as_list(successors, "lane_successors");
     if (succ.size() != n) throw py::value_error("lane_successors: expected one list per lane");
   }
   if (!types.is_none()) {
-    kinds = py::list(types);
+    kinds = as_list(types, "lane_types");
     if (kinds.size() != n) throw py::value_error("lane_types: expected one entry per lane");
   }
   for (std::size_t i = 0; i < n; ++i) {
     Lane lane;
-    lane.id = static_cast<std::int32_t>(id_v[i]);
+    lane.id = id_v[i];
     lane.width = w[i];
     lane.speed_limit = v[i];
     lane.centerline = read_points(list[i], "lanes[" + std::to_string(i) + "]");
     if (!successors.is_none()) {
-      for (const auto& s : py::list(succ[i])) lane.successors.push_back(s.cast<std::int32_t>());
+      const std::string what = "lane_successors[" + std::to_string(i) + "]";
+      for (std::int32_t id : read_ids(succ[i], py::len(as_list(succ[i], what)), 0, what.c_str())) {
+        lane.successors.push_back(id);
+      }
     }
     if (!types.is_none()) {
       lane.type = static_cast<LaneType>(

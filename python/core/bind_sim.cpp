@@ -44,6 +44,15 @@ std::string with_overrides(const std::string& family, const std::string& overrid
   return sim::scenario_to_json(out);
 }
 
+// A run set's seeds base_seed .. base_seed + runs - 1 stay below 2^62 (the
+// seeds `aimppi run --seed` takes).
+void check_set(std::uint64_t base_seed, int runs) {
+  if (runs < 1 || runs > 100000) throw py::value_error("runs must be in [1, 100000]");
+  if (base_seed > (std::uint64_t{1} << 62) - static_cast<std::uint64_t>(runs)) {
+    throw py::value_error("base_seed + runs must be at most 2^62");
+  }
+}
+
 py::list json_list(const std::vector<sim::ScenarioConfig>& set) {
   py::list out;
   for (const auto& c : set) out.append(sim::scenario_to_json(c));
@@ -130,7 +139,7 @@ void bind_sim(py::module_& m) {
   m.def(
       "standard_runs",
       [](const std::string& family, std::uint64_t base_seed, int runs) {
-        if (runs < 1 || runs > 100000) throw py::value_error("runs must be in [1, 100000]");
+        check_set(base_seed, runs);
         return json_list(sim::standard_runs(kind_of(family), base_seed, runs));
       },
       py::arg("family"), py::arg("base_seed") = 1000, py::arg("runs") = 20,
@@ -138,7 +147,7 @@ void bind_sim(py::module_& m) {
   m.def(
       "drawn_runs",
       [](const std::string& config_json, std::uint64_t base_seed, int runs) {
-        if (runs < 1 || runs > 100000) throw py::value_error("runs must be in [1, 100000]");
+        check_set(base_seed, runs);
         return json_list(sim::drawn_runs(config_of(config_json), base_seed, runs));
       },
       py::arg("config"), py::arg("base_seed") = sim::kDrawnBaseSeed, py::arg("runs") = 100,

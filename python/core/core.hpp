@@ -24,12 +24,26 @@ namespace py = pybind11;
 PlannerOptions options_from_dict(const py::dict& d);
 // The nested dict of every field.
 py::dict options_to_dict(const PlannerOptions& o);
+// Every option as text, one per line: "name = default  bounds  unit  help"
+// (the tail of help(aimppi.Planner)).
+std::string options_help();
 
 // A Scene with the Map it points to (the Python Scene object).
 struct SceneHolder {
   Scene scene;
   std::shared_ptr<Map> map = std::make_shared<Map>();
 };
+
+// Python numbers as the module reads them: ints and numpy integer scalars
+// (never bool or numpy.bool_); reals are those and floats and numpy floating
+// scalars.
+bool is_py_integer(const py::handle& v);
+bool is_py_real(const py::handle& v);
+// The integer's value when it fits in [lo, hi]; false otherwise (too big,
+// too small). Only for is_py_integer() values.
+bool py_integer_in(const py::handle& v, long long lo, long long hi, long long* out);
+// repr(v), for messages.
+std::string py_repr(const py::handle& v);
 
 void bind_options(py::module_& m);
 void bind_scene(py::module_& m);

@@ -43,11 +43,27 @@ def test_options_round_trip():
     again = aimppi.Planner(o).options
     assert again == o
     assert aimppi.Planner({"mppi.samples": 300}).options["mppi"]["samples"] == 300
+    # help(aimppi.Planner) lists every option with its default, bounds and unit.
+    doc = aimppi.Planner.__doc__
+    for row in table:
+        assert "  %s = " % row["name"] in doc, row["name"]
+    assert "mppi.samples = 1024  [1, 65536]" in doc
+    # The table's defaults are the Planner's, but for the model, which the
+    # Planner finds (the shipped one).
     defaults = aimppi.options_to_dict()
     for row in table:
         group, _, member = row["name"].rpartition(".")
         value = defaults[group][member] if group else defaults[member]
-        assert value == row["default"], row["name"]
+        if row["name"] != "prediction.model_path":
+            assert value == row["default"], row["name"]
+    assert defaults["prediction"]["model_path"].endswith(".safetensors")
+    d = dict(defaults, method="ours")
+    assert aimppi.Planner(d).setup_status == "ok"
+    # Keyword groups merge into the positional dict's field by field.
+    merged = aimppi.Planner({"mppi": {"samples": 300}}, mppi={"steps": 30}).options["mppi"]
+    assert merged["samples"] == 300 and merged["steps"] == 30
+    # numpy scalars of the right kind are numbers.
+    assert aimppi.Planner(mppi={"samples": np.int64(256)}, risk={"sigma": np.float32(0.5)})
 
 
 def test_option_errors_name_the_field():
@@ -63,6 +79,22 @@ def test_option_errors_name_the_field():
         aimppi.Planner(method="fastest")
     with pytest.raises(ValueError):  # a finite double is required
         aimppi.Planner(risk={"sigma": float("nan")})
+    with pytest.raises(ValueError, match=r"mppi.samples = 9223372036854775808: must be in"):
+        aimppi.Planner(mppi={"samples": 2**63})
+    with pytest.raises(ValueError, match=r"mppi.seed = -1: must be an integer in \[0, 2\^64 - 1\]"):
+        aimppi.Planner(mppi={"seed": -1})
+    with pytest.raises(ValueError, match="mppi.seed = 18446744073709551616"):
+        aimppi.Planner(mppi={"seed": 2**64})
+    with pytest.raises(ValueError, match="risk.sigma = 1000"):
+        aimppi.Planner(risk={"sigma": 10**400})
+    with pytest.raises(TypeError, match="mppi.samples must be int, got bool"):
+        aimppi.Planner(mppi={"samples": np.bool_(True)})
+    with pytest.raises(TypeError, match="option group 'mppi' takes a dict"):
+        aimppi.Planner(mppi=5)
+    with pytest.raises(TypeError, match="options must be a dict, got str"):
+        aimppi.Planner("x")
+    with pytest.raises(TypeError, match="prediction.model_path must be str"):
+        aimppi.Planner(prediction={"model_path": 3})
 
 
 def test_scene_shapes_and_dtypes():
@@ -78,6 +110,23 @@ def test_scene_shapes_and_dtypes():
         aimppi.Scene([0, 0, 0, 0], ROUTE, agents=np.zeros((2, 3, 3)), agent_sizes=np.ones((3, 2)))
     with pytest.raises(ValueError, match="lane_types"):
         aimppi.Scene([0, 0, 0, 0], ROUTE, lanes=[ROUTE], lane_types=["highway"])
+    three = np.zeros((1, 3, 3))
+    for ids, needle in [([1e20], r"agent_ids\[0\] = 1e\+20"), ([1.7], "agent_ids"),
+                        ([2**40], "must be an integer in"), ([1, 2], "expected 1 ids")]:
+        with pytest.raises(ValueError, match=needle):
+            aimppi.Scene([0, 0, 0, 0], ROUTE, agents=three, agent_ids=ids)
+    with pytest.raises(ValueError, match="agent_types"):
+        aimppi.Scene([0, 0, 0, 0], ROUTE, agents=three, agent_types=[2**70])
+    with pytest.raises(ValueError, match="agent_types"):
+        aimppi.Scene([0, 0, 0, 0], ROUTE, agents=three, agent_types=np.array([True]))
+    with pytest.raises(ValueError, match=r"lane_successors\[0\]\[0\] = 'a'"):
+        aimppi.Scene([0, 0, 0, 0], ROUTE, lanes=[ROUTE], lane_successors=[["a"]])
+    with pytest.raises(TypeError, match=r"lane_successors\[0\] must be a sequence"):
+        aimppi.Scene([0, 0, 0, 0], ROUTE, lanes=[ROUTE], lane_successors=[3])
+    with pytest.raises(TypeError, match="lanes must be a sequence"):
+        aimppi.Scene([0, 0, 0, 0], ROUTE, lanes=5)
+    assert aimppi.Scene([0, 0, 0, 0], ROUTE, agents=three, agent_ids=np.array([7]),
+                        agent_types=[2]).agent_count == 1
     s = merge_scene()
     assert s.agent_count == 3 and s.lane_count == 2
     back = aimppi.Scene.from_json(s.to_json())
@@ -103,9 +152,33 @@ def test_plan_arrays_and_bad_input_fallback():
     assert fb.fallback and not fb.usable and fb.status == "invalid_input" and fb.outcome == "fallback"
     assert fb.controls.shape == (T, 2) and np.all(np.isfinite(fb.controls))
     assert p.plan(merge_scene()).usable  # a bad cycle does not poison the next
+    lanes = [ROUTE, ROUTE + [0.0, 3.5]]
+    for kw in ({"lane_widths": np.nan}, {"lane_speed_limits": np.inf}, {"time": np.inf}):
+        bad = aimppi.Scene([0, 0.3, 0, 5], ROUTE, lanes=lanes, **kw)
+        assert p.plan(bad).status == "invalid_input", kw
     missing = aimppi.Planner(method="ours", prediction={"model_path": "/nonexistent.safetensors"})
     assert missing.setup_status.startswith("model_error") or "nonexistent" in missing.setup_status
     assert missing.plan(merge_scene()).fallback
+
+
+def test_threads_sharing_a_planner_get_their_own_plans():
+    """Two threads on one planner take turns: each gets the plan of its scene."""
+    p = aimppi.Planner(method="tracking", mppi={"samples": 64}, execution={"threads": 1})
+    scenes = [aimppi.Scene([0.0, y, 0.0, 5.0], ROUTE) for y in (0.25, -0.75)]
+    wrong = []
+
+    def work(k):
+        for _ in range(2000):
+            plan = p.plan(scenes[k])
+            if plan.trajectory[0, 1] != scenes[k].ego[1]:
+                wrong.append(k)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not wrong
 
 
 def test_two_threads_plan_at_once():
@@ -188,6 +261,12 @@ def test_sim_configs():
         sim.scenario("onramp-merge", {"traffic": {"count": 99}})
     with pytest.raises(ValueError, match="family"):
         sim.scenario("roundabout")
+    with pytest.raises(TypeError):
+        sim.scenario("left-turn", seed=1.5)
+    with pytest.raises(ValueError, match="coop"):
+        sim.scenario("left-turn", coop=float("nan"))
+    with pytest.raises(ValueError, match="2\\^62"):
+        sim.standard_runs("left-turn", base_seed=2**62)
     runs = sim.standard_runs("left-turn")
     assert len(runs) == 20 and runs[0]["seed"] == 1000 and runs[19]["agents"]["cooperativeness"][0] == 0
     assert [r["seed"] for r in sim.drawn_runs(sim.scenario("left-turn"), runs=3)] == [3000, 3001, 3002]
@@ -206,6 +285,13 @@ def test_episode_equals_the_program(tmp_path):
         assert sorted(z.files) == sorted(list(ep.log) + ["meta"])
         for k in ep.log:
             np.testing.assert_array_equal(ep.log[k], z[k], err_msg=k)
+    out = subprocess.run([EXE, "run", "--scenario", "onramp-merge", "--seed", "1002", "--method",
+                          "b3", "--samples", "128", "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
     planned = sim.run(sim.scenario("onramp-merge", seed=1002), method="b3",
                       options={"mppi": {"samples": 128}})
     assert planned.meta["policy"] == "planner" and planned.log["ego"].shape[1] == 5
+    assert planned.metrics == json.loads(out.stdout)["metrics"]
+    with pytest.raises(ValueError, match="built-in policy takes none"):
+        sim.run("onramp-merge", policy="probe", options={"mppi": {"samples": 0}})

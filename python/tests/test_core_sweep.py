@@ -90,6 +90,12 @@ def test_raising_task_is_recorded_and_resumed(client, reference, tmp_path):
     assert len(records(tmp_path)) == len(reference)
 
 
+def test_worker_with_other_settings_raises(tmp_path):
+    argv = ["--out", str(tmp_path)] + EVAL
+    with pytest.raises(RuntimeError, match="settings differ"):
+        sweep.run_task(argv, 0, None, "0123456789abcdef")
+
+
 def test_ship_model(client, reference, tmp_path):
     _, complete, failed = sweep.run_folder(
         client, ["--out", str(tmp_path), "--scenarios", "onramp-merge"] + EVAL[2:],
@@ -105,7 +111,7 @@ def test_gen_data_shards_equal_the_whole_set(client, tmp_path):
     r = subprocess.run([EXE, "gen-data", "--out", str(whole), "--episodes", "7", "--seed", "5",
                         "--threads", "1", "--quiet"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == 0
+    assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == {"failed": 0, "kept": 0, "ran": 3}
     a = {p.relative_to(whole): p.read_bytes() for p in whole.glob("*/*.npz")}
     b = {p.relative_to(p.parents[2]).relative_to(p.relative_to(p.parents[2]).parts[0]): p.read_bytes()
          for p in sharded.glob("shard_*/*/*.npz")}
@@ -113,5 +119,9 @@ def test_gen_data_shards_equal_the_whole_set(client, tmp_path):
     with open(sharded / "shards.json") as f:
         shards = json.load(f)
     assert shards["complete"] and [s["first_index"] for s in shards["shards"]] == [0, 3, 6]
-    # A second run keeps the finished shards.
-    assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == 0
+    assert shards["shards"][1]["episodes"] == 3 and "splits" in shards["shards"][1]
+    # A second run keeps the finished shards; one removed is written again.
+    os.remove(sharded / "shard_0000003" / "dataset.json")
+    assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == {"failed": 0, "kept": 2, "ran": 1}
+    with open(sharded / "shards.json") as f:
+        assert json.load(f)["shards"] == shards["shards"]

@@ -156,6 +156,33 @@ TEST(BadInputs, BadAgentSizesAreInvalidInput) {
   }
 }
 
+TEST(BadInputs, BadLaneWidthsAndSpeedLimitsAreInvalidInput) {
+  Planner planner(interaction_options());
+  for (int which = 0; which < 4; ++which) {
+    testing::Road road;
+    Map map = *road.scene.map;
+    const double bad[] = {static_cast<double>(NAN), 0.0, static_cast<double>(INFINITY), -1.0};
+    (which < 2 ? map.lanes[0].width : map.lanes[0].speed_limit) = bad[which];
+    road.scene.map = &map;
+    const Plan& p = planner.plan(road.scene);
+    EXPECT_EQ(p.status.code(), StatusCode::kInvalidInput) << which;
+    EXPECT_TRUE(p.fallback);
+    EXPECT_NE(std::string(p.status.message()).find("scene.map lane 0"), std::string::npos)
+        << p.status.message();
+  }
+  testing::Road good;
+  EXPECT_TRUE(planner.plan(good.scene).status.is_ok());
+}
+
+TEST(BadInputs, NonFiniteTimeIsInvalidInput) {
+  Planner planner(interaction_options());
+  testing::Road road;
+  road.scene.time = INFINITY;
+  const Plan& p = planner.plan(road.scene);
+  EXPECT_EQ(p.status.code(), StatusCode::kInvalidInput);
+  EXPECT_NE(std::string(p.status.message()).find("scene.time"), std::string::npos);
+}
+
 // An agent on top of the ego: nothing the plan does avoids the contact, but
 // the plan says so.
 TEST(BadInputs, AgentOverlappingTheEgoIsFlagged) {

@@ -1,9 +1,10 @@
 """The process settings that make CPU training and the PyTorch reference fast.
 
 `configure()` runs once, when `aimppi.model` is first imported, in the same
-process (nothing is restarted). It must act before torch is imported, since
-both settings are read when the libraries load; if torch is already loaded
-it changes nothing and says so in its result.
+process (nothing is restarted). It must act before numpy or torch is imported
+(both load libblas.so.3); if a BLAS is already loaded it leaves the BLAS as
+it is and says so in its result. (`python3 -m aimppi.model.train` and the
+other commands import aimppi.model first.)
 
 Two settings, each chosen by an environment variable:
 
@@ -25,7 +26,6 @@ Two settings, each chosen by an environment variable:
 import ctypes
 import ctypes.util
 import os
-import sys
 
 OPENBLAS_DIR = "/usr/lib/x86_64-linux-gnu/openblas-pthread"
 STRIPPED = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
@@ -66,6 +66,20 @@ def _tune_malloc(choice):
     return "tuned" if ok else "system (mallopt refused)"
 
 
+def _loaded_blas():
+    """The BLAS library already mapped into this process, or None."""
+    try:
+        with open("/proc/self/maps") as f:
+            for line in f:
+                path = line.rsplit(None, 1)[-1]
+                name = os.path.basename(path)
+                if name.startswith(("libblas.so", "libopenblas")):
+                    return path
+    except OSError:
+        pass
+    return None
+
+
 def configure():
     """Applies AIMPPI_BLAS and AIMPPI_MALLOC once; returns what was done:
     {"blas": library or "system", "malloc": "tuned" or "system"}."""
@@ -74,8 +88,11 @@ def configure():
         return _applied
     blas_choice = os.environ.get("AIMPPI_BLAS", "openblas")
     malloc_choice = os.environ.get("AIMPPI_MALLOC", "tuned")
-    if "torch" in sys.modules:
-        blas = "unchanged (torch was imported before aimppi.model)"
+    loaded = _loaded_blas()
+    if loaded is not None and blas_choice != "system":
+        # numpy or torch came first and brought the libblas.so.3 alternative:
+        # the choice cannot apply any more.
+        blas = "unchanged (already loaded: %s)" % loaded
     else:
         blas = _load_blas(blas_choice)
     _applied = {"blas": blas, "malloc": _tune_malloc(malloc_choice)}
