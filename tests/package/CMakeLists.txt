@@ -22,16 +22,18 @@ if(AIMPPI_INSTALL)
   set(_package_tests package_install package_consumer_configure package_consumer_build
                      package_consumer_run)
   if(TARGET aimppi_python)
-    # The installed Python package alone (no source tree on the path) imports
-    # and plans.
+    # The installed Python package alone (no source tree on the path) imports,
+    # finds the installed model and plans with it.
     set(_pydir ${_prefix}/${AIMPPI_PYTHON_INSTALL_DIR})
     add_test(NAME package_python_import
              COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${_pydir}
                      /usr/bin/python3 -c "import aimppi, aimppi.sim, numpy as np; \
 assert aimppi.__file__.startswith('${_pydir}'), aimppi.__file__; \
 r = np.stack([np.linspace(0, 50, 51), np.zeros(51)], 1); \
-p = aimppi.Planner(method='tracking').plan(aimppi.Scene([0, 0, 0, 5], r)); \
-assert p.usable and p.controls.shape[1] == 2; print('installed', aimppi.__file__)")
+p = aimppi.Planner(method='ours').plan(aimppi.Scene([0, 0, 0, 5], r, lanes=[r])); \
+assert p.usable and p.controls.shape[1] == 2, p.message; \
+m = aimppi.options_to_dict()['prediction']['model_path']; \
+assert m.startswith('${_prefix}'), m; print('installed', aimppi.__file__, m)")
     set_tests_properties(package_python_import PROPERTIES FIXTURES_REQUIRED aimppi_installed)
     list(APPEND _package_tests package_python_import)
   endif()
