@@ -125,3 +125,37 @@ def test_gen_data_shards_equal_the_whole_set(client, tmp_path):
     assert sweep.gen_data(client, str(sharded), 7, 3, seed=5) == {"failed": 0, "kept": 2, "ran": 1}
     with open(sharded / "shards.json") as f:
         assert json.load(f)["shards"] == shards["shards"]
+
+
+def test_a_running_scheduler(reference, tmp_path):
+    """The documented cluster mode: dask-scheduler, a dask-worker, and the
+    sweep's command with --scheduler and --ship-model."""
+    import sys
+    import time
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen(["dask-scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(300):
+            if sched_file.exists() and sched_file.stat().st_size > 0:
+                break
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen(["dask-worker", address, "--nthreads", "1", "--nworkers", "1",
+                                       "--no-dashboard", "--host", "127.0.0.1"],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        out = tmp_path / "out"
+        r = subprocess.run([sys.executable, "-m", "aimppi.sweep", "--out", str(out), "--scheduler",
+                            address, "--ship-model", "--scenarios", "left-turn"] + EVAL[2:],
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+        ref = by_key(reference)
+        recs = records(out)
+        assert len(recs) == 6
+        for k, rec in by_key(recs).items():
+            assert rec["metrics"] == ref[k]["metrics"], k
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            p.wait(timeout=30)
