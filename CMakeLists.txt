@@ -52,9 +52,8 @@ if(AIMPPI_BUILD_PYTHON)
   # Debian's interpreter, the one with python3-numpy and python3-torch.
   set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python of the module")
   find_package(pybind11 CONFIG REQUIRED)
-  # Where `cmake --install` puts the package: Debian's python3 finds
-  # <prefix>/lib/python3/dist-packages for the prefix /usr, and
-  # <prefix>/lib/python3.X/dist-packages for /usr/local.
+  # Where `cmake --install` puts the package: <prefix>/lib/python3.X/dist-packages,
+  # which Debian's python3 searches for the prefixes /usr and /usr/local.
   execute_process(COMMAND ${PYTHON_EXECUTABLE} -c
                   "import sys; print('lib/python%d.%d/dist-packages' % sys.version_info[:2])"
                   OUTPUT_VARIABLE _aimppi_pydir OUTPUT_STRIP_TRAILING_WHITESPACE)
