@@ -222,18 +222,33 @@ void read_lanes(SceneHolder& h, const py::object& lanes, const py::object& width
   }
 }
 
-SceneHolder make_scene(const py::object& ego, const py::object& route, double target_speed,
-                       double time, const py::object& ego_history, const py::object& agents,
+// A number argument (int, float or a numpy scalar of one; not a bool).
+double read_number(const py::object& v, const char* what) {
+  if (!is_py_real(v)) {
+    throw py::type_error(std::string(what) + " must be a number, got " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
+  }
+  const double x = PyFloat_AsDouble(v.ptr());
+  if (PyErr_Occurred()) {
+    PyErr_Clear();
+    throw py::value_error(std::string(what) + " = " + py_repr(v) + ": too large for a float");
+  }
+  return x;
+}
+
+SceneHolder make_scene(const py::object& ego, const py::object& route,
+                       const py::object& target_speed, const py::object& time,
+                       const py::object& ego_history, const py::object& agents,
                        const py::object& agent_ids, const py::object& agent_sizes,
                        const py::object& agent_types, const py::object& lanes,
                        const py::object& lane_widths, const py::object& lane_ids,
                        const py::object& lane_successors, const py::object& lane_types,
                        const py::object& lane_speed_limits) {
   SceneHolder h;
-  h.scene.time = time;
+  h.scene.time = read_number(time, "time");
   h.scene.ego = read_ego(ego);
   h.scene.route.path = read_points(route, "route");
-  h.scene.route.target_speed = target_speed;
+  h.scene.route.target_speed = read_number(target_speed, "target_speed");
   if (!ego_history.is_none()) {
     const Array a = real_array(ego_history, "ego_history");
     if (a.ndim() != 2 || (a.shape(1) != 4 && a.shape(1) != 5)) {
@@ -278,7 +293,7 @@ lanes: list of (n, 2) centrelines, m; lane_widths and lane_speed_limits a
 Wrong shapes or dtypes raise ValueError / TypeError; NaN values are passed
 on and get the planner's flagged fallback plan.)")
       .def(py::init(&make_scene), py::arg("ego"), py::arg("route"), py::kw_only(),
-           py::arg("target_speed") = 10.0, py::arg("time") = 0.0,
+           py::arg("target_speed") = py::float_(10.0), py::arg("time") = py::float_(0.0),
            py::arg("ego_history") = py::none(), py::arg("agents") = py::none(),
            py::arg("agent_ids") = py::none(), py::arg("agent_sizes") = py::none(),
            py::arg("agent_types") = py::none(), py::arg("lanes") = py::none(),

@@ -125,6 +125,9 @@ def test_scene_shapes_and_dtypes():
         aimppi.Scene([0, 0, 0, 0], ROUTE, lanes=[ROUTE], lane_successors=[3])
     with pytest.raises(TypeError, match="lanes must be a sequence"):
         aimppi.Scene([0, 0, 0, 0], ROUTE, lanes=5)
+    with pytest.raises(TypeError, match="target_speed must be a number, got bool"):
+        aimppi.Scene([0, 0, 0, 0], ROUTE, target_speed=True)
+    assert aimppi.Scene([0, 0, 0, 0], ROUTE, target_speed=np.float32(8), time=3).time == 3.0
     assert aimppi.Scene([0, 0, 0, 0], ROUTE, agents=three, agent_ids=np.array([7]),
                         agent_types=[2]).agent_count == 1
     s = merge_scene()
