@@ -218,17 +218,34 @@ void make_tasks(const Args& args, EvalSetup& e) {
   e.settings = std::move(settings);
 }
 
+namespace {
+
+// What every record of a task starts with (the drawn set's coop is replaced
+// by the agents' mean once the scenario is built).
+nlohmann::json record_header(const Task& t, const std::string& id) {
+  return {{"scenario", t.scenario},
+          {"method", t.method},
+          {"run", t.run},
+          {"seed", t.config.seed},
+          {"coop", t.config.agents.cooperativeness.lo},
+          {"settings_id", id}};
+}
+
+}  // namespace
+
+nlohmann::json failed_record(const Task& t, const std::string& id, const std::string& error) {
+  nlohmann::json rec = record_header(t, id);
+  rec["error"] = error;
+  rec["wall_s"] = 0.0;
+  return rec;
+}
+
 nlohmann::json run_task(const Task& t, const EvalSetup& e, const std::string& id) {
   const PlannerOptions& base = e.base;
   const bool shadow = e.shadow, drawn = e.drawn, keep_logs = e.keep_logs;
   const fs::path& out = e.out;
   const auto start = std::chrono::steady_clock::now();
-  nlohmann::json rec = {{"scenario", t.scenario},
-                        {"method", t.method},
-                        {"run", t.run},
-                        {"seed", t.config.seed},
-                        {"coop", t.config.agents.cooperativeness.lo},
-                        {"settings_id", id}};
+  nlohmann::json rec = record_header(t, id);
   PlannerOptions opt = base;
   parse_method(t.method, &opt.method);
   std::unique_ptr<sim::PlannerController> controller;

@@ -56,6 +56,10 @@ void make_tasks(const Args& args, EvalSetup& e);
 // under e.out/logs unless e.keep_logs is off.
 nlohmann::json run_task(const Task& t, const EvalSetup& e, const std::string& id);
 
+// The record of a task that could not run at all (the sweep's task raised):
+// the task's fields and "error".
+nlohmann::json failed_record(const Task& t, const std::string& id, const std::string& error);
+
 // Creates the folder, checks that it holds the same settings (eval.json;
 // a UsageError if not) and returns the tasks that have no valid record yet,
 // in task order; notes on damaged records go to `log`.

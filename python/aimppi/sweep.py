@@ -76,12 +76,6 @@ def run_task(argv, index, model=None, settings_id=None):
     return run.run(index)
 
 
-def _failed_record(task, settings_id, error):
-    return json.dumps({"scenario": task["scenario"], "method": task["method"], "run": task["run"],
-                       "seed": task["seed"], "coop": task["coop"], "settings_id": settings_id,
-                       "error": error, "wall_s": 0.0})
-
-
 class Progress:
     """One line on stderr: done/total, failures, elapsed and estimated time left."""
 
@@ -136,7 +130,7 @@ def run_folder(client, argv, ship_model=False, task=run_task, on_record=None, st
                 rec = f.result()
                 bad = "error" in json.loads(rec)
             except Exception as e:  # the task raised, or its workers kept dying
-                rec = _failed_record(tasks[i], run.settings_id, "%s: %s" % (type(e).__name__, e))
+                rec = run.failed_record(i, "%s: %s" % (type(e).__name__, e))
                 bad = True
             out.write(rec + "\n")
             out.flush()
@@ -151,9 +145,7 @@ def run_folder(client, argv, ship_model=False, task=run_task, on_record=None, st
 
 def generate_shard(out_dir, episodes, first_index, seed):
     """One shard of a training set on a worker: its summary (dict)."""
-    _core.sim.generate_dataset(out_dir, episodes, first_index, seed, 1)
-    with open(os.path.join(out_dir, "dataset.json")) as f:
-        meta = json.load(f)
+    meta = json.loads(_core.sim.generate_dataset(out_dir, episodes, first_index, seed, 1))
     return dict(_shard_summary(meta), first_index=first_index,
                 folder=os.path.basename(out_dir))
 

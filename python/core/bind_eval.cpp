@@ -41,7 +41,6 @@ class EvalRun {
       d["method"] = t.method;
       d["run"] = t.run;
       d["seed"] = t.config.seed;
-      d["coop"] = t.config.agents.cooperativeness.lo;
       d["key"] = cli::task_key(t.scenario, t.method, t.config.seed);
       out.append(d);
     }
@@ -64,6 +63,11 @@ class EvalRun {
     if (index >= setup_.tasks.size()) throw py::index_error("task index out of range");
     py::gil_scoped_release release;
     return cli::run_task(setup_.tasks[index], setup_, id_).dump();
+  }
+
+  std::string failed_record(std::size_t index, const std::string& error) const {
+    if (index >= setup_.tasks.size()) throw py::index_error("task index out of range");
+    return cli::failed_record(setup_.tasks[index], id_, error).dump();
   }
 
   py::tuple finish() const {
@@ -90,7 +94,7 @@ tasks, settings (eval.json) and records as the command. ValueError for a bad
 argument.)")
       .def(py::init<const std::vector<std::string>&>(), py::arg("argv"))
       .def_property_readonly("tasks", &EvalRun::tasks,
-                             "Every task: index, scenario, method, run, seed, coop, key.")
+                             "Every task: index, scenario, method, run, seed, key.")
       .def_property_readonly("settings_id", &EvalRun::id)
       .def_property_readonly("out", [](const EvalRun& e) { return e.setup().out.string(); })
       .def_property_readonly("keep_logs", [](const EvalRun& e) { return e.setup().keep_logs; })
@@ -101,6 +105,8 @@ argument.)")
            "the indices of the tasks without a valid record in runs.jsonl.")
       .def("run", &EvalRun::run, py::arg("index"),
            "Runs one task (GIL released) and returns its runs.jsonl record as JSON text.")
+      .def("failed_record", &EvalRun::failed_record, py::arg("index"), py::arg("error"),
+           "The runs.jsonl record of a task that raised: its fields and `error`, as JSON text.")
       .def("finish", &EvalRun::finish,
            "Writes summary.json and tables.md from runs.jsonl: (tables, complete, summary JSON).");
 }

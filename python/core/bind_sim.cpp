@@ -11,6 +11,7 @@
 #include "aimppi/sim/planner_controller.hpp"
 #include "aimppi/sim/scenario.hpp"
 #include "core.hpp"
+#include "eval_run.hpp"
 #include "metrics_json.hpp"
 
 namespace aimppi::py_core {
@@ -96,9 +97,10 @@ py::tuple run(const std::string& config_json, const std::string& policy, const p
                         py::bytes(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
-// A training data set, or a shard of one (aimppi gen-data): its summary.
-py::dict generate(const std::string& out_dir, int episodes, int first_index, std::uint64_t seed,
-                  int threads) {
+// A training data set, or a shard of one (aimppi gen-data): its
+// dataset.json, as JSON text.
+std::string generate(const std::string& out_dir, int episodes, int first_index, std::uint64_t seed,
+                     int threads) {
   sim::DataGenOptions o;
   o.out_dir = out_dir;
   o.episodes = episodes;
@@ -106,25 +108,13 @@ py::dict generate(const std::string& out_dir, int episodes, int first_index, std
   o.seed = seed;
   o.threads = threads;
   if (Status s = o.validate(); !s) throw py::value_error(std::string(s.message()));
-  sim::DataGenSummary sum;
   Status s;
   {
     py::gil_scoped_release release;
-    s = sim::generate_dataset(o, nullptr, &sum);
+    s = sim::generate_dataset(o, nullptr, nullptr);
   }
   if (!s) throw std::runtime_error("gen-data: " + std::string(s.message()));
-  py::dict d;
-  d["episodes"] = sum.episodes;
-  d["train"] = sum.train;
-  d["val"] = sum.val;
-  d["test"] = sum.test;
-  d["task_done"] = sum.task_done;
-  d["collisions"] = sum.collisions;
-  d["deadlocks"] = sum.deadlocks;
-  d["steps"] = sum.steps;
-  d["bytes"] = sum.bytes;
-  d["seconds"] = sum.seconds;
-  return d;
+  return cli::read_text(std::filesystem::path(out_dir) / "dataset.json");
 }
 
 }  // namespace
@@ -155,7 +145,7 @@ void bind_sim(py::module_& m) {
   m.def("generate_dataset", &generate, py::arg("out_dir"), py::arg("episodes"),
         py::arg("first_index") = 0, py::arg("seed") = 1, py::arg("threads") = 1,
         "Writes episodes first_index .. first_index + episodes - 1 of the training set of "
-        "`seed` to out_dir (as aimppi gen-data; GIL released); returns the summary.");
+        "`seed` to out_dir (as aimppi gen-data; GIL released); returns its dataset.json text.");
   m.def("run", &run, py::arg("config"), py::arg("policy") = std::string(),
         py::arg("options") = py::dict(),
         "One closed-loop episode (GIL released): (metrics JSON, the .npz archive's bytes).");

@@ -19,23 +19,13 @@ import shutil
 import numpy as np
 import torch
 
-from aimppi.model import export
+from aimppi.model import export, synthetic
 from aimppi.model.model import Garpm
-
-
-def synthetic_vocab(rng, size=128):
-    vocab = np.zeros((size, 5, 3), np.float32)
-    for k in range(1, size):
-        v, c = rng.uniform(0, 15), rng.uniform(-0.08, 0.08)
-        for j in range(5):
-            s = v * 0.1 * (j + 1)
-            vocab[k, j] = [np.sin(c * s) / c, (1 - np.cos(c * s)) / c, c * s]
-    return vocab
 
 
 def random_model(rng):
     torch.manual_seed(0)
-    model = Garpm({}, synthetic_vocab(rng)).eval()
+    model = Garpm({}, synthetic.arc_vocabulary(rng, 128)).eval()
     with torch.no_grad():
         for n, p in model.named_parameters():
             if "ln" in n:

@@ -13,6 +13,19 @@ import numpy as np
 DT = 0.1
 
 
+def arc_vocabulary(rng, size):
+    """A motion-token vocabulary of `size` constant-curvature arcs (token 0
+    standing still): 5 poses at 0.1 s each, speed in [0, 15) m/s, curvature
+    in [-0.08, 0.08) 1/m, drawn from `rng` (for random test models)."""
+    vocab = np.zeros((size, 5, 3), np.float32)
+    for k in range(1, size):
+        v, c = rng.uniform(0, 15), rng.uniform(-0.08, 0.08)
+        for j in range(5):
+            s = v * 0.1 * (j + 1)
+            vocab[k, j] = [np.sin(c * s) / c, (1 - np.cos(c * s)) / c, c * s]
+    return vocab
+
+
 def _lanes():
     main = np.stack([np.linspace(-120, 80, 81), np.zeros(81)], 1)
     ang = np.deg2rad(20.0)

@@ -15,40 +15,17 @@ The model: --model, else models/garpm.safetensors, else a random one (V=512).
 import argparse
 import json
 import os
-import struct
 import time
 
 import numpy as np
 import torch
 
 from aimppi import paths
-from aimppi.model import map_tokens, model as model_mod, rollout, tokens
-
-
-def load(path):
-    with open(path, "rb") as f:
-        data = f.read()
-    n = struct.unpack("<Q", data[:8])[0]
-    header = json.loads(data[8:8 + n])
-    meta = header.pop("__metadata__", {})
-    sd = {}
-    for k, v in header.items():
-        b, e = v["data_offsets"]
-        sd[k] = torch.from_numpy(np.frombuffer(data[8 + n + b:8 + n + e], np.float32)
-                                 .reshape(v["shape"]).copy())
-    m = model_mod.Garpm(json.loads(meta["arch"]), sd["vocab.poses"].numpy())
-    m.load_state_dict(sd)
-    return m.eval()
+from aimppi.model import export, map_tokens, model as model_mod, rollout, synthetic, tokens
 
 
 def random_model(vocab=512):
-    rng = np.random.default_rng(0)
-    poses = np.zeros((vocab, 5, 3), np.float32)
-    for k in range(1, vocab):
-        v, c = rng.uniform(0, 15), rng.uniform(-0.08, 0.08)
-        for j in range(5):
-            s = v * 0.1 * (j + 1)
-            poses[k, j] = [np.sin(c * s) / c, (1 - np.cos(c * s)) / c, c * s]
+    poses = synthetic.arc_vocabulary(np.random.default_rng(0), vocab)
     torch.manual_seed(0)
     return model_mod.Garpm({}, poses).eval()
 
@@ -79,7 +56,7 @@ def main():
     ap.add_argument("--model", default=paths.default_model())
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
-    m = load(a.model) if os.path.exists(a.model) else random_model()
+    m = export.load_model(a.model)[0] if os.path.exists(a.model) else random_model()
     vocab = m.vocab.poses.numpy()
     mp, tok, recon, ok = scene(vocab)
     K, G = 8, 128
