@@ -13,6 +13,7 @@ option(AIMPPI_BUILD_BENCH "Build the benchmarks" ${_aimppi_top})
 option(AIMPPI_BUILD_APPS "Build the aimppi command-line program" ${_aimppi_top})
 option(AIMPPI_INSTALL "Generate install rules and the CMake package" ${_aimppi_top})
 option(AIMPPI_SIMD "Build the xsimd kernel variants (off: scalar kernels only)" ON)
+option(AIMPPI_SUMO "Build the SUMO bridge (aimppi sumo) when libsumo is installed" ${_aimppi_top})
 option(AIMPPI_BUILD_PYTHON "Build the Python module aimppi._core (needs pybind11-dev)" ${_aimppi_top})
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -34,6 +35,19 @@ add_subdirectory(engine)
 add_subdirectory(planner)
 add_subdirectory(graph)
 add_subdirectory(sim)
+set(AIMPPI_HAVE_SUMO OFF)
+if(AIMPPI_SUMO)
+  # Debian's sumo package ships libsumo's headers and library, no CMake config.
+  find_path(AIMPPI_LIBSUMO_INCLUDE_DIR libsumo/libsumo.h)
+  find_library(AIMPPI_LIBSUMO_LIBRARY sumocpp)
+  if(AIMPPI_LIBSUMO_INCLUDE_DIR AND AIMPPI_LIBSUMO_LIBRARY)
+    set(AIMPPI_HAVE_SUMO ON)
+    add_subdirectory(sim/sumo)
+  else()
+    message(STATUS "aimppi: libsumo not found: the SUMO bridge and its tests are left out "
+                   "(scripts/setup.sh --with-sumo installs it)")
+  endif()
+endif()
 
 # The umbrella target users link: aimppi::aimppi.
 add_library(aimppi INTERFACE)

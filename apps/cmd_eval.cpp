@@ -77,7 +77,7 @@ std::string format_duration(double seconds) {
 
 // Runs the tasks on e.jobs workers, appending each record to runs.jsonl as
 // it finishes; returns how many failed.
-int run_tasks(const std::vector<const Task*>& todo, const EvalSetup& e, const std::string& id,
+int run_tasks(const std::vector<const Task*>& todo, const EvalSetup& e, const TaskRunner& runner,
               const fs::path& records_file) {
   // Workers take tasks in order; records are appended (and flushed) as runs
   // finish, so the file order depends on timing but its content does not.
@@ -101,7 +101,7 @@ int run_tasks(const std::vector<const Task*>& todo, const EvalSetup& e, const st
   auto worker = [&]() {
     for (std::size_t i = next++; i < todo.size(); i = next++) {
       const Task& t = *todo[i];
-      const nlohmann::json rec = run_task(t, e, id);
+      const nlohmann::json rec = runner(t);
       const bool failed = rec.contains("error");
       std::lock_guard<std::mutex> lock(mutex);
       records << rec.dump() << "\n" << std::flush;
@@ -134,14 +134,22 @@ int eval(const Args& args) {
   }
   EvalSetup e = read_setup(args);
   make_tasks(args, e);
+  const std::string id = settings_id(e.settings);
+  return run_eval(args, e, [&](const Task& t) { return run_task(t, e, id); });
+}
 
+const char* eval_help() {
+  return kEvalHelp;
+}
+
+int run_eval(const Args& args, const EvalSetup& e, const TaskRunner& runner) {
   const std::string id = settings_id(e.settings);
   const std::vector<const Task*> todo = pending_tasks(e, id, std::cerr);
   const fs::path records_file = e.out / "runs.jsonl";
   std::cerr << "aimppi eval: " << e.tasks.size() << " runs, " << (e.tasks.size() - todo.size())
             << " already in " << records_file.string() << ", " << todo.size() << " to run on "
             << std::min<int>(e.jobs, static_cast<int>(todo.size())) << " workers\n";
-  const int failures = run_tasks(todo, e, id, records_file);
+  const int failures = run_tasks(todo, e, runner, records_file);
 
   // Tables from every record of the folder (resumed ones included).
   std::string tables;

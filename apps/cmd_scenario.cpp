@@ -47,8 +47,6 @@ One closed-loop episode of the simulator (docs/simulator.md) and its metrics.
 
 }  // namespace
 
-namespace {
-
 // The scenario's settings: the family's defaults, --config, --seed, --coop.
 sim::ScenarioConfig scenario_config(const Args& args, sim::ScenarioKind kind) {
   sim::ScenarioConfig config = sim::default_config(kind);
@@ -68,7 +66,6 @@ sim::ScenarioConfig scenario_config(const Args& args, sim::ScenarioKind kind) {
   return config;
 }
 
-// The metrics as the text report's lines.
 std::string metrics_text(const std::string& name, const std::string& policy,
                          const sim::ScenarioConfig& config, const sim::EpisodeLog& log,
                          const sim::Metrics& m, double mean_coop) {
@@ -96,8 +93,6 @@ std::string metrics_text(const std::string& name, const std::string& policy,
     << ", longest unresolved stop " << fmt(m.max_stopped_time, " s", 1) << "\n";
   return t.str();
 }
-
-}  // namespace
 
 int run_scenario(const Args& args) {
   if (args.flag("help")) {

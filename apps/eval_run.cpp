@@ -76,11 +76,12 @@ ChannelStats channel_stats(const sim::EpisodeLog& log, const std::string& name) 
 
 }  // namespace
 
-EvalSetup read_setup(const Args& args) {
+EvalSetup read_setup(const Args& args, const std::vector<std::string>& more_options) {
   std::vector<std::string> known = {"out",       "scenarios", "methods", "runs",
                                     "base-seed", "jobs",      "set",     "config-dir",
                                     "no-logs",   "no-shadow", "json",    "help"};
   known.insert(known.end(), planner_option_names().begin(), planner_option_names().end());
+  known.insert(known.end(), more_options.begin(), more_options.end());
   args.reject_unknown(known);
   if (!args.has("out")) throw UsageError{"--out DIR is required"};
   EvalSetup e;
@@ -240,50 +241,59 @@ nlohmann::json failed_record(const Task& t, const std::string& id, const std::st
   return rec;
 }
 
-nlohmann::json run_task(const Task& t, const EvalSetup& e, const std::string& id) {
-  const PlannerOptions& base = e.base;
-  const bool shadow = e.shadow, drawn = e.drawn, keep_logs = e.keep_logs;
-  const fs::path& out = e.out;
-  const auto start = std::chrono::steady_clock::now();
-  nlohmann::json rec = record_header(t, id);
-  PlannerOptions opt = base;
+std::unique_ptr<sim::EgoController> make_controller(const Task& t, const EvalSetup& e) {
+  PlannerOptions opt = e.base;
   parse_method(t.method, &opt.method);
-  std::unique_ptr<sim::PlannerController> controller;
-  if (shadow && opt.method == Method::kOurs) {
+  if (e.shadow && opt.method == Method::kOurs) {
     PlannerOptions sh = opt;
     sh.method = Method::kPredictThenPlan;
-    controller = std::make_unique<sim::PlannerController>(opt, sh);
-  } else {
-    controller = std::make_unique<sim::PlannerController>(opt);
+    return std::make_unique<sim::PlannerController>(opt, sh);
   }
+  return std::make_unique<sim::PlannerController>(opt);
+}
+
+nlohmann::json task_record(const Task& t, const std::string& id) {
+  return record_header(t, id);
+}
+
+void set_drawn_coop(const sim::Scenario& scenario, const EvalSetup& e, nlohmann::json* rec) {
+  if (!e.drawn || scenario.agents.empty()) return;
+  // The agents' mean c (the sweep records the run's c).
+  double c = 0.0;
+  for (const auto& a : scenario.agents) c += a.params.cooperativeness;
+  (*rec)["coop"] = c / static_cast<double>(scenario.agents.size());
+}
+
+Status add_episode(const Task& t, const EvalSetup& e, const sim::Scenario& scenario,
+                   const sim::EpisodeLog& log, const nlohmann::json& extra_meta,
+                   nlohmann::json* rec) {
+  const sim::Metrics m = sim::compute_metrics(scenario, log);
+  (*rec)["metrics"] = metrics_json(m);
+  (*rec)["fallback_steps"] = channel_stats(log, "fallback").nonzero;
+  (*rec)["degraded_steps"] = channel_stats(log, "degraded").nonzero;
+  (*rec)["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
+  (*rec)["ood_steps"] = channel_stats(log, "out_of_distribution").nonzero;
+  const ChannelStats ms = channel_stats(log, "plan_ms");
+  (*rec)["plan_ms_mean"] = ms.mean;
+  (*rec)["plan_ms_max"] = ms.max;
+  if (!e.keep_logs) return Status::ok();
+  const std::string file = t.scenario + "_" + t.method + "_" + std::to_string(t.run) + ".npz";
+  nlohmann::json extra = extra_meta.is_object() ? extra_meta : nlohmann::json::object();
+  extra["metrics"] = (*rec)["metrics"];
+  (*rec)["log"] = "logs/" + file;
+  return sim::write_episode((e.out / "logs" / file).string(), scenario, log, extra.dump());
+}
+
+nlohmann::json run_task(const Task& t, const EvalSetup& e, const std::string& id) {
+  const auto start = std::chrono::steady_clock::now();
+  nlohmann::json rec = record_header(t, id);
+  std::unique_ptr<sim::EgoController> controller = make_controller(t, e);
   sim::Scenario scenario;
   sim::EpisodeLog log;
   Status s = sim::build_scenario(t.config, &scenario);
-  if (s && drawn && !scenario.agents.empty()) {
-    // The agents' mean c (the sweep records the run's c).
-    double c = 0.0;
-    for (const auto& a : scenario.agents) c += a.params.cooperativeness;
-    rec["coop"] = c / static_cast<double>(scenario.agents.size());
-  }
+  if (s) set_drawn_coop(scenario, e, &rec);
   if (s) s = sim::run_episode(scenario, *controller, sim::RunOptions(), t.config.seed, &log);
-  if (s) {
-    const sim::Metrics m = sim::compute_metrics(scenario, log);
-    rec["metrics"] = metrics_json(m);
-    rec["fallback_steps"] = channel_stats(log, "fallback").nonzero;
-    rec["degraded_steps"] = channel_stats(log, "degraded").nonzero;
-    rec["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
-    rec["ood_steps"] = channel_stats(log, "out_of_distribution").nonzero;
-    const ChannelStats ms = channel_stats(log, "plan_ms");
-    rec["plan_ms_mean"] = ms.mean;
-    rec["plan_ms_max"] = ms.max;
-    if (keep_logs) {
-      const std::string file = t.scenario + "_" + t.method + "_" + std::to_string(t.run) + ".npz";
-      nlohmann::json extra;
-      extra["metrics"] = rec["metrics"];
-      s = sim::write_episode((out / "logs" / file).string(), scenario, log, extra.dump());
-      rec["log"] = "logs/" + file;
-    }
-  }
+  if (s) s = add_episode(t, e, scenario, log, nlohmann::json::object(), &rec);
   if (!s) rec["error"] = std::string(s.message());
   rec["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return rec;

@@ -38,6 +38,8 @@ commands:
             under an assertive and a passive plan (aimppi score-set --help)
   plan      plans one scene given as JSON and prints the plan
               --scene FILE.json (aimppi plan --help)
+  sumo      the ego through SUMO's traffic (libsumo): run, net, eval
+              (aimppi sumo --help; docs/sumo.md)
   options   the planner's options: defaults, bounds, units, flags
               --json            as JSON (aimppi options --help)
   help      this text
@@ -67,6 +69,15 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
+    if (cmd == "sumo") {
+#ifdef AIMPPI_HAVE_SUMO
+      return sumo(std::vector<std::string>(argv + 2, argv + argc));
+#else
+      std::cerr << "aimppi sumo: this aimppi was built without SUMO: install it "
+                   "(scripts/setup.sh --with-sumo) and rebuild\n";
+      return 1;
+#endif
+    }
     const Args args = parse_command_args(std::vector<std::string>(argv + 2, argv + argc));
     if (cmd == "run") {
       const std::string scenario = args.get_string("scenario", "path-tracking");

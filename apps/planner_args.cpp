@@ -82,7 +82,8 @@ void apply_planner_args(const Args& args, PlannerOptions* options) {
 }
 
 Args parse_command_args(const std::vector<std::string>& argv) {
-  std::vector<std::string> switches = {"json", "help", "quiet", "no-logs", "no-shadow"};
+  std::vector<std::string> switches = {"json",    "help",      "quiet",
+                                       "no-logs", "no-shadow", "keep-files"};
   switches.insert(switches.end(), planner_switch_names().begin(), planner_switch_names().end());
   std::vector<char*> ptrs;
   for (const auto& a : argv) ptrs.push_back(const_cast<char*>(a.c_str()));

@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs, with apt, whatever aimppi needs that this Debian 12 machine lacks.
 # Idempotent: does nothing when every package is present.
+#   --with-sumo   also Eclipse SUMO (Debian's sumo: the simulator, netconvert
+#                 and libsumo), for the SUMO bridge (aimppi sumo, docs/sumo.md);
+#                 left out by default, it is some 100 MB
 set -euo pipefail
 
 packages=(
@@ -10,6 +13,13 @@ packages=(
   python3 python3-numpy python3-matplotlib python3-torch libopenblas0-pthread
   python3-dev pybind11-dev python3-pytest python3-distributed
 )
+
+for arg in "$@"; do
+  case "$arg" in
+    --with-sumo) packages+=(sumo) ;;
+    *) echo "setup: unknown option $arg (known: --with-sumo)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -62,11 +62,17 @@ def displacement(model, files, rollouts, top_k, temperature, seed, log):
             gt = ep["poses"][:, 5 * b + 1:5 * (b + FUT) + 1, :2]
             err = np.linalg.norm(out["poses"][..., :2] - gt[None], axis=-1)   # [R, A, 40]
             cv = np.linalg.norm(cv_prediction(ep, b, 5 * FUT) - gt, axis=-1)  # [A, 40]
+            # Only agents seen over the whole window (SUMO's vehicles come and go).
+            seen = ep["valid"][:, 5 * (b - HIST):5 * (b + FUT) + 1].all(1)
             for a in range(1, gt.shape[0]):
+                if not seen[a]:
+                    continue
                 rows.append([err[:, a].mean(1).min(), err[:, a, -1].min(), err[:, a].mean(),
                              cv[a].mean(), cv[a, -1]])
         log("displacement", i + 1, len(files), t0)
-    r = np.array(rows)
+    r = np.array(rows).reshape(-1, 5)
+    if len(r) == 0:
+        return {"agents_windows": 0, "rollouts": rollouts}
     return {"agents_windows": len(r), "rollouts": rollouts, "horizon_s": FUT * 0.5,
             "top_k": top_k, "temperature": temperature,
             "minADE": r[:, 0].mean(), "minFDE": r[:, 1].mean(), "meanADE": r[:, 2].mean(),
@@ -301,19 +307,26 @@ def main(argv=None):
     p.add_argument("--max-episodes", type=int, default=0)
     p.add_argument("--yield-steps", type=int, default=12, help="tokens rolled out (6 s)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--split", choices=("test", "all"), default="test",
+                   help="the episodes scored: the held-out test split, or every .npz under "
+                        "--data (logs of another world, e.g. aimppi sumo eval's)")
+    p.add_argument("--only", choices=("all", "displacement"), default="all",
+                   help="displacement: skip the conditioning metrics (they need the own "
+                        "simulator's hidden labels)")
     a = p.parse_args(argv)
     # Rollout steps are small (tens of nodes): one thread is faster than two
     # (no OpenMP synchronisation per tiny op), and leaves a core to others.
     torch.set_num_threads(1)
     model, meta = load_model(a.model)
-    files = [f for f in data.episode_files(a.data) if data.split_of(f) == "test"]
+    files = [f for f in data.episode_files(a.data) if a.split == "all" or data.split_of(f) == "test"]
     if a.max_episodes:
         files = files[:a.max_episodes]
     t0 = time.time()
     res = {"model": a.model, "test_episodes": len(files)}
     res["displacement"] = displacement(model, files, a.rollouts, a.top_k, a.temperature, a.seed, _log)
-    res["conditioning"] = conditioning(model, files, a.rollouts, a.yield_steps, a.top_k,
-                                       a.temperature, a.seed, _log)
+    if a.only == "all":
+        res["conditioning"] = conditioning(model, files, a.rollouts, a.yield_steps, a.top_k,
+                                           a.temperature, a.seed, _log)
     res["seconds"] = round(time.time() - t0, 1)
     with open(a.out, "w") as f:
         json.dump(res, f, indent=1, default=float)
