@@ -78,6 +78,16 @@ int write_outputs(const Args& args, const sim::Scenario& sc, const sim::sumo::Su
   return 0;
 }
 
+// A work folder the run made itself goes once the run succeeded; one given
+// with --work-dir, or that of a failed run (its SUMO log), stays.
+void drop_work_dir(const Args& args, const sim::sumo::SumoEpisode& ep, const Status& s,
+                   nlohmann::json* j) {
+  if (args.has("work-dir") || !s || ep.sumo_log.empty()) return;
+  std::error_code ec;
+  fs::remove_all(fs::path(ep.sumo_log).parent_path(), ec);
+  j->erase("sumo_log");
+}
+
 nlohmann::json sumo_json(const sim::sumo::SumoEpisode& ep) {
   return {{"sumo_collision", ep.sumo_collision_step >= 0},
           {"sumo_collision_time", ep.sumo_collision_step >= 0
@@ -129,6 +139,7 @@ int run_network_cmd(const Args& args, const sim::sumo::SumoOptions& so) {
     << " (SUMO: " << (ep.sumo_collision_step >= 0 ? "yes" : "no") << ")\n";
   if (!s)
     std::cerr << "aimppi sumo run: " << s.message() << " (SUMO's log: " << ep.sumo_log << ")\n";
+  drop_work_dir(args, ep, s, &j);
   emit(args, j, t.str());
   return !s ? 1 : out;
 }
@@ -184,6 +195,7 @@ int run_cmd(const Args& args) {
   }
   const int out =
       write_outputs(args, ep.scenario.road.lanes.empty() ? scenario : ep.scenario, ep, meta, &j);
+  drop_work_dir(args, ep, s, &j);
   emit(args, j, text);
   return !s ? 1 : out;
 }

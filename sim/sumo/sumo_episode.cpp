@@ -54,6 +54,7 @@ struct Loop {
   std::map<std::string, std::int32_t> known;  // the scenario's agents: SUMO id -> agent id
   std::vector<std::vector<AgentPose>> rows;   // per step, per agent index (NaN: absent)
   std::vector<AgentTrack> tracks;
+  std::vector<std::pair<Lane, Path>> lanes;  // every mapped lane (near the route)
   std::vector<VehicleState> seen;
   std::vector<std::pair<std::string, std::string>> collisions;
   std::size_t channels = 0, plan_points = 0;
@@ -63,6 +64,7 @@ struct Loop {
   Loop(Session& s, EgoController& c, const RunOptions& r, const SumoOptions& o, SumoEpisode& e)
       : sim(s), controller(c), run(r), options(o), ep(e) {}
   Status record(int k, bool* end);
+  void refresh_map();
   Status act(int k);
   Status advance(int k);
   void finish();
@@ -158,7 +160,19 @@ Status Loop::record(int k, bool* end) {
   return Status::ok();
 }
 
+// The planner's map this step: the mapped lanes that pass within
+// observe_range of the ego (ep.map is what the controller's task points to).
+void Loop::refresh_map() {
+  ep.map.lanes.clear();
+  for (const auto& [lane, path] : lanes) {
+    const Frenet f = path.project({ego.x, ego.y});
+    const double beyond = std::max({-f.s, f.s - path.length(), 0.0});
+    if (std::hypot(f.d, beyond) <= options.observe_range) ep.map.lanes.push_back(lane);
+  }
+}
+
 Status Loop::act(int k) {
+  refresh_map();
   tracks.clear();
   for (const auto& [id, i] : index) {
     const AgentPose& now = rows[k][i];
@@ -258,6 +272,7 @@ Status run_loop(Loop& L, const EgoTask& task, std::uint64_t seed) {
   L.hold_steps = static_cast<int>(std::llround(L.run.merge_hold_time / kDt));
   L.post_steps = static_cast<int>(std::llround(L.run.post_task_time / kDt));
   L.history = static_cast<int>(std::llround(L.run.history_time / kDt)) + 1;
+  for (const Lane& l : L.ep.map.lanes) L.lanes.push_back({l, Path(l.centerline)});
   Status s;
   for (int k = 0;; ++k) {
     bool end = false;

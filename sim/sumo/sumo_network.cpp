@@ -57,8 +57,8 @@ Status SumoOptions::validate() const {
 
 Attributes driver_type(double c, const AgentParams& p, double sigma) {
   c = std::clamp(std::isfinite(c) ? c : 0.5, 0.0, 1.0);
-  const double u = 1.0 - c;  // how little the driver gives way
-  const double action_step = 0.1 * (1.0 + std::round(4.0 * u));
+  const double u = 1.0 - c;                                       // how little the driver gives way
+  const double action_step = (1.0 + std::round(4.0 * u)) / 10.0;  // s, whole steps
   return {
       {"length", fmt(p.length)},
       {"width", fmt(p.width)},

@@ -9,9 +9,11 @@
 // velocity before they were first seen), integrates the kinematic bicycle
 // (the ego's true state) and moves the SUMO ego there with moveToXY
 // (keepRoute 2: onto whatever lane is nearest). The planner's map is built
-// from the network's lanes near the ego's route (centrelines, widths,
-// successors through the junctions' internal lanes, lane types), its route
-// from the ego's SUMO route. Collisions come from the project's box test (the
+// from the network's lanes (centrelines, widths, successors through the
+// junctions' internal lanes, lane types): those within map_range of the
+// ego's route are read at the start, and each step those passing within
+// observe_range of the ego make the map. The route comes from the ego's SUMO
+// route. Collisions come from the project's box test (the
 // same as the own simulator's, what the metrics count) and from SUMO's
 // collision detection (recorded beside it).
 //
