@@ -221,7 +221,7 @@ Status Session::move(const std::string& id, const VehicleParams& vp, const EgoSt
   return guarded(("moving vehicle '" + id + "'").c_str(), log_, [&] {
     const double front = vp.length - vp.rear_overhang;
     libsumo::Vehicle::moveToXY(id, "", -1, s.x + front * std::cos(s.heading),
-                               s.y + front * std::sin(s.heading), sumo_angle_of(s.heading), 2);
+                               s.y + front * std::sin(s.heading), sumo_angle_of(s.heading), 1);
   });
 }
 

@@ -55,7 +55,7 @@ class Session {
   Status vehicle_state(const std::string& id, const VehicleParams& vp, EgoState* out) const;
   // Takes the vehicle out of SUMO's control (no lane changes of its own).
   Status take_over(const std::string& id);
-  // Moves it to the bicycle state (moveToXY, keepRoute 2).
+  // Moves it to the bicycle state (moveToXY, keepRoute 1: onto its route).
   Status move(const std::string& id, const VehicleParams& vp, const EgoState& s);
 
   // The vehicle's route as one polyline through the lanes that connect.

@@ -8,7 +8,10 @@
 // observe_range of the ego (2 s of history, back-extrapolated at constant
 // velocity before they were first seen), integrates the kinematic bicycle
 // (the ego's true state) and moves the SUMO ego there with moveToXY
-// (keepRoute 2: onto whatever lane is nearest). The planner's map is built
+// (keepRoute 1: onto the nearest lane of its own route, its lateral offset
+// kept by the sublane model; mapped onto any nearest lane, keepRoute 2, a
+// turning ego landed on crossing lanes and SUMO reported junction collisions
+// with drivers its box was metres clear of). The planner's map is built
 // from the network's lanes (centrelines, widths, successors through the
 // junctions' internal lanes, lane types): those within map_range of the
 // ego's route are read at the start, and each step those passing within
