@@ -379,6 +379,17 @@ Status run_network(const NetworkRun& net, EgoController& controller, const RunOp
   }
   EgoState e0;
   if (s) s = sim.take_over(net.ego_id);
+  // The bicycle has the size of the user's vehicle (the wheelbase shortened
+  // for a small one); the rest are the defaults.
+  if (s) s = sim.vehicle_size(net.ego_id, &vp.length, &vp.width);
+  if (s && !(vp.length > 1.0 && vp.width > 0.5 && std::isfinite(vp.length + vp.width))) {
+    s = Status::format(StatusCode::kInvalidInput, "sumo: the ego '%s' is %g m x %g m",
+                       net.ego_id.c_str(), vp.length, vp.width);
+  }
+  if (s) {
+    vp.rear_overhang = std::min(vp.rear_overhang, 0.2 * vp.length);
+    vp.wheelbase = std::min(vp.wheelbase, vp.length - 2.0 * vp.rear_overhang);
+  }
   if (s) s = sim.vehicle_state(net.ego_id, vp, &e0);
   Path route;
   if (s) s = sim.route_path(net.ego_id, &route);

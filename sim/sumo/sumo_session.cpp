@@ -79,12 +79,18 @@ Status Session::start(const std::string& net, const std::string& routes, const S
   close();
   log_ = (fs::path(dir) / "sumo.log").string();
   std::remove(log_.c_str());
-  for (const auto* f : {&net, &routes}) {
-    if (f->empty() && f == &routes) continue;
-    std::ifstream in(*f);
-    if (!in) {
-      return Status::format(StatusCode::kIoError, "sumo: cannot read %s '%s'",
-                            f == &net ? "the network" : "the route file", f->c_str());
+  // Files SUMO cannot open would only give "Process Error" (and a message on
+  // stderr before its log is open): name them here. Route files are a
+  // comma-separated list.
+  std::vector<std::pair<std::string, const char*>> files = {{net, "the network"}};
+  for (std::size_t a = 0; !routes.empty() && a <= routes.size();) {
+    const std::size_t b = std::min(routes.find(',', a), routes.size());
+    if (b > a) files.push_back({routes.substr(a, b - a), "the route file"});
+    a = b + 1;
+  }
+  for (const auto& [file, what] : files) {
+    if (!std::ifstream(file)) {
+      return Status::format(StatusCode::kIoError, "sumo: cannot read %s '%s'", what, file.c_str());
     }
   }
   std::vector<std::string> args = {"sumo",
@@ -209,6 +215,13 @@ Status Session::vehicle_state(const std::string& id, const VehicleParams& vp, Eg
     const double back = vp.length - vp.rear_overhang;  // front bumper to rear axle
     *out = EgoState{p.x - back * std::cos(h), p.y - back * std::sin(h),
                     std::atan2(std::sin(h), std::cos(h)), libsumo::Vehicle::getSpeed(id), 0.0};
+  });
+}
+
+Status Session::vehicle_size(const std::string& id, double* length, double* width) const {
+  return guarded(("reading vehicle '" + id + "'").c_str(), log_, [&] {
+    *length = libsumo::Vehicle::getLength(id);
+    *width = libsumo::Vehicle::getWidth(id);
   });
 }
 

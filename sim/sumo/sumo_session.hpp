@@ -53,6 +53,7 @@ class Session {
   Status read_vehicles(const std::string& skip, std::vector<VehicleState>* out) const;
   // The vehicle's state as the rear axle of a bicycle of geometry `vp`.
   Status vehicle_state(const std::string& id, const VehicleParams& vp, EgoState* out) const;
+  Status vehicle_size(const std::string& id, double* length, double* width) const;
   // Takes the vehicle out of SUMO's control (no lane changes of its own).
   Status take_over(const std::string& id);
   // Moves it to the bicycle state (moveToXY, keepRoute 1: onto its route).

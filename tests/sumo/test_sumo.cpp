@@ -325,6 +325,13 @@ TEST(SumoNetworkRun, DrivesAVehicleOfTheRouteFile) {
   net.time_limit = 3.0;
   Steady ctrl;
   SumoEpisode ep;
+  // A list of route files: each must be readable, and a missing one is named.
+  net.routes = routes + ",/nonexistent/more.rou.xml";
+  const Status missing = run_network(net, ctrl, RunOptions(), o, 1, &ep);
+  EXPECT_EQ(missing.code(), StatusCode::kIoError);
+  EXPECT_NE(std::string(missing.message()).find("/nonexistent/more.rou.xml"), std::string::npos)
+      << missing.message();
+  net.routes = routes;
   ASSERT_TRUE(run_network(net, ctrl, RunOptions(), o, 1, &ep)) << ep.error;
   EXPECT_EQ(ep.log.num_steps, 31);
   EXPECT_EQ(ep.log.num_agents, 1);  // "other"

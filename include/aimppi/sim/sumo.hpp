@@ -31,11 +31,11 @@
 //
 // libsumo holds one simulation per process: the functions here must not run
 // concurrently in one process (run episodes in parallel as processes, as
-// `aimppi sumo eval` does). Errors of SUMO (a missing or malformed network,
-// an unknown ego, SUMO ending the simulation mid-episode) come back as a
-// Status naming them; nothing is printed (SUMO's own messages go to the log
-// file of the run's work folder, SumoEpisode::sumo_log).
-// Units: metres, seconds, m/s.
+// `aimppi sumo eval` does). While a simulation runs, the process's stdout and
+// stderr go to SUMO's log file (SUMO writes to them; library code must not). Errors of SUMO (a
+// missing or malformed network, an unknown ego, SUMO ending the simulation mid-episode) come back
+// as a Status naming them; nothing is printed (SUMO's own messages go to the log file of the run's
+// work folder, SumoEpisode::sumo_log). Units: metres, seconds, m/s.
 #pragma once
 
 #include <cstdint>

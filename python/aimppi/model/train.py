@@ -2,6 +2,7 @@
 
   /usr/bin/python3 -m aimppi.model.train vocab --data DIR --size 512 --out models/vocab.npz
   /usr/bin/python3 -m aimppi.model.train fit --data DIR --vocab models/vocab.npz --out ckpt.pt
+  /usr/bin/python3 -m aimppi.model.train fit --data DIR --init models/garpm.safetensors --out ckpt.pt
 
 Loss: next-token cross-entropy (label smoothing 0.1) over every vehicle step
 whose next token is valid; the ego's targets are included (free mode).
@@ -114,8 +115,17 @@ def cmd_fit(a):
     torch.set_num_threads(a.threads)
     torch.manual_seed(a.seed)
     rng = np.random.default_rng(a.seed)
-    vocab, tol = load_vocab(a.vocab)
-    model = Garpm(make_arch(d=a.d, layers=a.layers), vocab)
+    if a.init:
+        # Fine-tuning: the model file's weights, architecture and vocabulary.
+        from .export import load_model
+        model, meta = load_model(a.init)
+        model.train()
+        vocab, tol = model.vocab.poses.detach().numpy(), float(meta["vocab_tolerance"])
+    else:
+        if not a.vocab:
+            sys.exit("aimppi.model.train fit: --vocab (or --init MODEL) is required")
+        vocab, tol = load_vocab(a.vocab)
+        model = Garpm(make_arch(d=a.d, layers=a.layers), vocab)
     splits = split_files(a.data)
     if a.max_train:
         splits["train"] = splits["train"][:a.max_train]
@@ -193,7 +203,9 @@ def main(argv=None):
     v.add_argument("--seed", type=int, default=0)
     f = sub.add_parser("fit", help="teacher-forced next-token training")
     f.add_argument("--data", required=True)
-    f.add_argument("--vocab", required=True)
+    f.add_argument("--vocab", default="", help="the vocabulary (new models)")
+    f.add_argument("--init", default="", help="a model file to fine-tune (its vocabulary, "
+                   "architecture and weights; --vocab, --d, --layers are then ignored)")
     f.add_argument("--out", required=True)
     f.add_argument("--cache", default="", help="path prefix for preprocessed scenes")
     f.add_argument("--epochs", type=int, default=10)
