@@ -157,6 +157,12 @@ int run_cmd(const Args& args) {
   args.reject_unknown(known);
   const sim::sumo::SumoOptions so = sumo_options(args);
   if (args.has("net")) return run_network_cmd(args, so);
+  for (const char* n : {"routes", "ego", "time-limit", "target-speed"}) {
+    if (args.has(n)) {
+      throw UsageError{std::string("--") + n +
+                       " is for --net runs (a scenario's time limit is in its --config)"};
+    }
+  }
   const std::string name = args.get_string("scenario", "");
   const auto kind = sim::parse_scenario_kind(name);
   if (!kind) throw UsageError{"--scenario '" + name + "' or --net FILE is required"};
@@ -202,7 +208,7 @@ int run_cmd(const Args& args) {
 
 int net_cmd(const Args& args) {
   args.reject_unknown(
-      {"scenario", "seed", "coop", "config", "out", "json", "help", "netconvert", "sigma"});
+      {"scenario", "seed", "coop", "config", "out", "json", "help", "netconvert", "driver-sigma"});
   const std::string name = args.get_string("scenario", "");
   const auto kind = sim::parse_scenario_kind(name);
   if (!kind) throw UsageError{"--scenario: '" + name + "' is not a simulator scenario"};

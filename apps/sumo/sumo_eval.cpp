@@ -3,6 +3,9 @@
 // runs in a child process (`aimppi sumo eval-task --task-index I` with the
 // same arguments, which prints the task's record); e.jobs children at a time.
 // A child that dies (SUMO crashing) leaves a failed record, not a dead run.
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -88,6 +91,29 @@ nlohmann::json sumo_task(const Task& t, const EvalSetup& e, const std::string& i
   return rec;
 }
 
+// An episode's process that runs longer than this is killed (an episode
+// takes seconds to a minute).
+constexpr int kTaskTimeoutS = 900;
+
+// Reads the child's stdout until it closes or the deadline passes.
+bool read_until(int fd, std::chrono::steady_clock::time_point deadline, std::string* out) {
+  char buf[4096];
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return false;
+    pollfd p{fd, POLLIN, 0};
+    const int r = poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) return true;
+    if (r == 0) continue;
+    const ssize_t n = read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return true;
+    out->append(buf, static_cast<std::size_t>(n));
+  }
+}
+
 // Runs `aimppi sumo eval-task --task-index I ARGS` and returns its record.
 nlohmann::json spawn_task(const Task& t, std::size_t index, const std::vector<std::string>& raw,
                           const std::string& id) {
@@ -97,12 +123,16 @@ nlohmann::json spawn_task(const Task& t, std::size_t index, const std::vector<st
   std::vector<char*> cargv;
   for (auto& a : argv) cargv.push_back(a.data());
   cargv.push_back(nullptr);
+  // Close-on-exec, so that no other worker's child holds this pipe open.
   int fds[2];
-  if (pipe(fds) != 0) return failed_record(t, id, std::string("pipe: ") + std::strerror(errno));
+  if (pipe2(fds, O_CLOEXEC) != 0) {
+    return failed_record(t, id, std::string("pipe: ") + std::strerror(errno));
+  }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
-  posix_spawn_file_actions_addclose(&actions, fds[0]);
+  // Nothing else of the parent's (runs.jsonl) reaches the child.
+  posix_spawn_file_actions_addclosefrom_np(&actions, 3);
   pid_t pid = 0;
   const int rc = posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, cargv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -113,22 +143,28 @@ nlohmann::json spawn_task(const Task& t, std::size_t index, const std::vector<st
                          std::string("cannot start the episode's process: ") + std::strerror(rc));
   }
   std::string out;
-  char buf[4096];
-  for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) != 0;) {
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) break;
-    out.append(buf, static_cast<std::size_t>(n));
-  }
+  const bool in_time = read_until(
+      fds[0], std::chrono::steady_clock::now() + std::chrono::seconds(kTaskTimeoutS), &out);
   close(fds[0]);
+  if (!in_time) kill(pid, SIGKILL);
   int wstatus = 0;
   while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
   }
-  // The record is the last line that is a JSON object.
+  if (!in_time) {
+    return failed_record(
+        t, id,
+        "the episode's process ran past " + std::to_string(kTaskTimeoutS) + " s and was killed");
+  }
+  // The record is the last line that is this task's record.
   std::istringstream lines(out);
   nlohmann::json rec;
   for (std::string line; std::getline(lines, line);) {
     auto j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_object() && j.contains("scenario")) rec = std::move(j);
+    if (j.is_object() && j.value("scenario", "") == t.scenario &&
+        j.value("method", "") == t.method && j.value("run", -1) == t.run && j.contains("coop") &&
+        j["coop"].is_number()) {
+      rec = std::move(j);
+    }
   }
   if (rec.is_object()) return rec;
   const std::string why =

@@ -50,11 +50,11 @@ struct Loop {
   double time_limit = 0.0;
   EgoState ego;
   Control u;
-  std::map<std::string, int> index;           // SUMO id -> log agent index
-  std::map<std::string, std::int32_t> known;  // the scenario's agents: SUMO id -> agent id
-  std::vector<std::vector<AgentPose>> rows;   // per step, per agent index (NaN: absent)
+  std::map<std::string, int> index;          // SUMO id -> log agent index
+  std::vector<std::vector<AgentPose>> rows;  // per step, per agent index (NaN: absent)
   std::vector<AgentTrack> tracks;
   std::vector<std::pair<Lane, Path>> lanes;  // every mapped lane (near the route)
+  Map step_map;  // the planner's map this step (the controller's task points here)
   std::vector<VehicleState> seen;
   std::vector<std::pair<std::string, std::string>> collisions;
   std::size_t channels = 0, plan_points = 0;
@@ -63,6 +63,7 @@ struct Loop {
 
   Loop(Session& s, EgoController& c, const RunOptions& r, const SumoOptions& o, SumoEpisode& e)
       : sim(s), controller(c), run(r), options(o), ep(e) {}
+  void add_agent(const std::string& sumo_id, std::int32_t id, const AgentParams& p);
   Status record(int k, bool* end);
   void refresh_map();
   Status act(int k);
@@ -76,31 +77,31 @@ Status ego_gone(const std::string& id, double t) {
                         id.c_str(), t);
 }
 
+// A log agent (index in order of registration; its rows NaN until seen).
+void Loop::add_agent(const std::string& sumo_id, std::int32_t id, const AgentParams& p) {
+  const int i = static_cast<int>(index.size());
+  index[sumo_id] = i;
+  for (auto& r : rows) r.resize(static_cast<std::size_t>(i) + 1, AgentPose{kNan, kNan, kNan, kNan});
+  ep.log.agent_ids.push_back(id);
+  ep.log.agent_params.push_back(p);
+  ep.vehicle_ids.push_back(sumo_id);
+}
+
 Status Loop::record(int k, bool* end) {
   EpisodeLog& log = ep.log;
   if (!sim.has_vehicle(ego_id)) return ego_gone(ego_id, k * kDt);
   if (Status s = sim.read_vehicles(ego_id, &seen); !s) return s;
   rows.emplace_back(index.size(), AgentPose{kNan, kNan, kNan, kNan});
   for (const VehicleState& v : seen) {
-    auto [it, fresh] = index.try_emplace(v.id, static_cast<int>(index.size()));
-    if (fresh) {
-      for (auto& r : rows) r.resize(index.size(), AgentPose{kNan, kNan, kNan, kNan});
-      auto k_id = known.find(v.id);
-      const std::int32_t id =
-          k_id != known.end() ? k_id->second : 1000 + static_cast<std::int32_t>(index.size());
-      log.agent_ids.push_back(id);
+    auto it = index.find(v.id);
+    if (it == index.end()) {
+      // A vehicle the bridge did not make (a user network's): ids from 1001.
       AgentParams p;
-      if (sc != nullptr && k_id != known.end()) {
-        for (const auto& a : sc->agents) {
-          if (a.id == id) p = a.params;
-        }
-      } else {
-        p.cooperativeness = kNan;  // a driver the bridge did not make
-      }
+      p.cooperativeness = kNan;
       p.length = v.length;
       p.width = v.width;
-      log.agent_params.push_back(p);
-      ep.vehicle_ids.push_back(v.id);
+      add_agent(v.id, 1001 + static_cast<std::int32_t>(index.size()), p);
+      it = index.find(v.id);
     }
     rows.back()[it->second] = v.pose;
   }
@@ -161,13 +162,13 @@ Status Loop::record(int k, bool* end) {
 }
 
 // The planner's map this step: the mapped lanes that pass within
-// observe_range of the ego (ep.map is what the controller's task points to).
+// observe_range of the ego.
 void Loop::refresh_map() {
-  ep.map.lanes.clear();
+  step_map.lanes.clear();
   for (const auto& [lane, path] : lanes) {
     const Frenet f = path.project({ego.x, ego.y});
     const double beyond = std::max({-f.s, f.s - path.length(), 0.0});
-    if (std::hypot(f.d, beyond) <= options.observe_range) ep.map.lanes.push_back(lane);
+    if (std::hypot(f.d, beyond) <= options.observe_range) step_map.lanes.push_back(lane);
   }
 }
 
@@ -295,8 +296,12 @@ Status run_scenario(const Scenario& sc, EgoController& controller, const RunOpti
   NetworkFiles files;
   if (Status s = write_scenario_network(sc, options, &files); !s) return s;
   Session sim;
-  if (Status s = sim.start(files.net, files.routes, options, seed, files.dir); !s) return s;
+  Status started = sim.start(files.net, files.routes, options, seed, files.dir);
   out->sumo_log = sim.log_path();
+  if (!started) {
+    out->error = std::string(started.message());
+    return started;
+  }
   const VehicleParams& vp = sc.vehicle;
   const EgoState& e0 = sc.ego_start;
   const double front = vp.length - vp.rear_overhang;
@@ -311,7 +316,7 @@ Status run_scenario(const Scenario& sc, EgoController& controller, const RunOpti
     if (lane == nullptr) return Status(StatusCode::kInvalidInput, "sumo: an agent has no lane");
     const double s_front = a.s0 + 0.5 * a.params.length;
     const std::string id = agent_sumo_id(a.id);
-    L.known[id] = a.id;
+    L.add_agent(id, a.id, a.params);  // the log keeps the scenario's order
     s = sim.add_vehicle(id, "driver" + std::to_string(a.id), files.agent_edges,
                         lane->center.point_at(s_front));
   }
@@ -342,7 +347,7 @@ Status run_scenario(const Scenario& sc, EgoController& controller, const RunOpti
   L.ego = e0;
   L.time_limit = sc.config.time_limit;
   L.collisions = collisions;
-  EgoTask task = make_ego_task(out->scenario, &out->scenario.road, &out->map);
+  EgoTask task = make_ego_task(out->scenario, &out->scenario.road, &L.step_map);
   return run_loop(L, task, seed);
 }
 
@@ -362,8 +367,12 @@ Status run_network(const NetworkRun& net, EgoController& controller, const RunOp
   std::string dir;
   if (Status s = make_work_dir(options, &dir); !s) return s;
   Session sim;
-  if (Status s = sim.start(net.net, net.routes, options, seed, dir); !s) return s;
+  Status started = sim.start(net.net, net.routes, options, seed, dir);
   out->sumo_log = sim.log_path();
+  if (!started) {
+    out->error = std::string(started.message());
+    return started;
+  }
   VehicleParams vp;
   std::vector<std::pair<std::string, std::string>> collisions;
   Status s;
@@ -421,9 +430,10 @@ Status run_network(const NetworkRun& net, EgoController& controller, const RunOp
   L.route = route;
   L.ego = e0;
   L.time_limit = net.time_limit;
+  L.collisions = collisions;
   EgoTask task;
   task.road = &out->scenario.road;
-  task.map = &out->map;
+  task.map = &L.step_map;
   task.route = route;
   task.target_speed = net.target_speed;
   task.vehicle = vp;
@@ -436,6 +446,7 @@ NetworkMetrics network_metrics(const SumoEpisode& ep) {
   NetworkMetrics m;
   const EpisodeLog& log = ep.log;
   const int K = log.num_steps;
+  m.collision_time = kNan;
   if (K == 0) return m;
   m.duration = (K - 1) * log.dt;
   double v = 0.0;

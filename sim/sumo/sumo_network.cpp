@@ -32,7 +32,8 @@ const SumoField kSumoFields[5] = {
      "lanes this close to the ego's route go into the planner's map"},
     {"lateral-resolution", &SumoOptions::lateral_resolution, 0.0, 2.0, false, "m",
      "SUMO's sublane width (0: the lane-based model)"},
-    {"sigma", &SumoOptions::sigma, 0.0, 1.0, false, "1", "the agents' driver imperfection"},
+    {"driver-sigma", &SumoOptions::driver_sigma, 0.0, 1.0, false, "1",
+     "the agents' driver imperfection (Krauss sigma)"},
     {"depart-timeout", &SumoOptions::depart_timeout, 0.0, 3600.0, false, "s",
      "how long the ego of a user network may take to depart"},
 };
@@ -288,7 +289,12 @@ Status run_program(const std::vector<std::string>& argv, const std::string& log_
                           argv[0].c_str(), std::strerror(rc));
   }
   int wstatus = 0;
-  while (waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  pid_t w = 0;
+  while ((w = waitpid(pid, &wstatus, 0)) < 0 && errno == EINTR) {
+  }
+  if (w < 0) {
+    return Status::format(StatusCode::kIoError, "sumo: waiting for %s: %s", argv[0].c_str(),
+                          std::strerror(errno));
   }
   if (!WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0) {
     return Status::format(StatusCode::kIoError, "sumo: %s failed: %s (log: %s)", argv[0].c_str(),
@@ -333,7 +339,7 @@ Status write_scenario_network(const Scenario& sc, const SumoOptions& options, Ne
   for (const auto& [name, text] :
        {std::pair{"net.nod.xml", x.nodes.str()}, std::pair{"net.edg.xml", x.edges.str()},
         std::pair{"net.con.xml", x.connections.str()},
-        std::pair{"routes.rou.xml", routes_xml(sc, x, options.sigma)}}) {
+        std::pair{"routes.rou.xml", routes_xml(sc, x, options.driver_sigma)}}) {
     if (Status s = write_file(dir / name, text); !s) return s;
   }
   f.net = (dir / "net.net.xml").string();

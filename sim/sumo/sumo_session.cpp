@@ -27,8 +27,18 @@ double sumo_angle_of(double heading) {
 
 Status sumo_error(const char* what, const std::string& log, const std::exception* e) {
   std::string msg = e != nullptr ? e->what() : "unknown error";
-  // libsumo reports a failed start as "Process Error"; the reason is in the log.
-  if (msg.empty() || msg == "Process Error") msg = last_error_line(log);
+  // libsumo reports a failed start as "Process Error" (or a summary); the
+  // reason is SUMO's error line, in its log or, before the log was open, in
+  // what it printed (sumo.out beside it).
+  std::string reason = last_error_line(log, true);
+  if (reason.empty()) {
+    reason = last_error_line((fs::path(log).parent_path() / "sumo.out").string(), true);
+  }
+  if (msg.empty() || msg == "Process Error") {
+    msg = reason.empty() ? "no message (see SUMO's log)" : reason;
+  } else if (!reason.empty() && reason.find(msg) == std::string::npos) {
+    msg += " (" + reason + ")";
+  }
   return Status::format(StatusCode::kInvalidInput, "sumo: %s: %s", what, msg.c_str());
 }
 
@@ -78,7 +88,9 @@ Status Session::start(const std::string& net, const std::string& routes, const S
                       std::uint64_t seed, const std::string& dir) {
   close();
   log_ = (fs::path(dir) / "sumo.log").string();
+  out_ = (fs::path(dir) / "sumo.out").string();
   std::remove(log_.c_str());
+  std::remove(out_.c_str());
   // Files SUMO cannot open would only give "Process Error" (and a message on
   // stderr before its log is open): name them here. Route files are a
   // comma-separated list.
@@ -119,7 +131,8 @@ Status Session::start(const std::string& net, const std::string& routes, const S
     args.insert(args.end(), {"--lateral-resolution", fmt(options.lateral_resolution)});
   }
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
-  quiet_ = std::make_unique<OutputToFile>(log_);
+  // SUMO's --log has its own file offset: what it prints goes to another file.
+  quiet_ = std::make_unique<OutputToFile>(out_);
   Status s = guarded("could not start", log_, [&] { libsumo::Simulation::start(args); });
   if (!s) {
     quiet_.reset();
@@ -146,7 +159,11 @@ Status Session::step(std::vector<std::pair<std::string, std::string>>* collision
   return guarded("the simulation step failed", log_, [&] {
     libsumo::Simulation::step();
     for (const auto& c : libsumo::Simulation::getCollisions()) {
-      collisions->push_back({c.collider, c.victim});
+      // SUMO may report a pair more than once (lane and junction checks).
+      const std::pair<std::string, std::string> p{c.collider, c.victim};
+      if (std::find(collisions->begin(), collisions->end(), p) == collisions->end()) {
+        collisions->push_back(p);
+      }
     }
   });
 }
@@ -263,11 +280,16 @@ Status Session::route_path(const std::string& id, Path* out) const {
         }
       }
       append_unique(pts, points_of(libsumo::Lane::getShape(lane)));
-      // Internal lanes may come in pieces (an internal junction): follow them.
+      // Internal lanes may come in pieces (an internal junction, where a
+      // turn waits): each piece's link to the next lane names the next piece
+      // as its approachedInternal.
       for (int guard = 0; !via.empty() && is_internal(via) && guard < 8; ++guard) {
         append_unique(pts, points_of(libsumo::Lane::getShape(via)));
-        const auto links = libsumo::Lane::getLinks(via);
-        via = links.empty() ? std::string() : links.front().approachedLane;
+        std::string piece;
+        for (const auto& c : libsumo::Lane::getLinks(via)) {
+          if (c.approachedLane == next) piece = c.approachedInternal;
+        }
+        via = piece;
       }
       if (!next.empty()) lane_index = std::stoi(next.substr(next.rfind('_') + 1));
     }
@@ -295,6 +317,12 @@ Status Session::lane_map(const Path& route, double range, Map* out,
     for (const std::string& id : libsumo::Lane::getIDList()) {
       std::vector<Point2> shape = points_of(libsumo::Lane::getShape(id));
       if (shape.size() < 2 || !near_route(shape)) continue;
+      // Only lanes a car may drive (not sidewalks, crossings, walking areas).
+      const auto allowed = libsumo::Lane::getAllowed(id);
+      if (!allowed.empty() &&
+          std::find(allowed.begin(), allowed.end(), "passenger") == allowed.end()) {
+        continue;
+      }
       Lane l;
       l.id = static_cast<std::int32_t>(out->lanes.size()) + 1;
       l.width = libsumo::Lane::getWidth(id);
@@ -320,9 +348,10 @@ Status Session::lane_map(const Path& route, double range, Map* out,
       Lane& l = out->lanes[i];
       if (auto it = internal_type.find((*names)[i]); it != internal_type.end()) l.type = it->second;
       for (const auto& c : links[i]) {
-        const std::string& to =
-            c.approachedInternal.empty() ? c.approachedLane : c.approachedInternal;
-        if (auto it = index.find(to); it != index.end()) l.successors.push_back(it->second);
+        // Into the connection's internal lane, or past it when that is not mapped.
+        auto it = index.find(c.approachedInternal);
+        if (it == index.end()) it = index.find(c.approachedLane);
+        if (it != index.end()) l.successors.push_back(it->second);
       }
     }
   });

@@ -30,7 +30,7 @@ class Session {
   Session& operator=(const Session&) = delete;
 
   // Starts SUMO on the files (0.1 s step, collisions checked and kept,
-  // no teleports, SUMO's messages into dir/sumo.log).
+  // no teleports, SUMO's log in dir/sumo.log, what it prints in dir/sumo.out).
   Status start(const std::string& net, const std::string& routes, const SumoOptions& options,
                std::uint64_t seed, const std::string& dir);
   void close();
@@ -66,7 +66,7 @@ class Session {
 
  private:
   bool running_ = false;
-  std::string log_;
+  std::string log_, out_;  // SUMO's --log, and what it prints (stdout, stderr)
   std::unique_ptr<OutputToFile> quiet_;
 };
 

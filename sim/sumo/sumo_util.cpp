@@ -16,7 +16,7 @@ std::string fmt(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string last_error_line(const std::string& path) {
+std::string last_error_line(const std::string& path, bool errors_only) {
   std::ifstream in(path);
   std::string line, last, error;
   while (std::getline(in, line)) {
@@ -24,7 +24,7 @@ std::string last_error_line(const std::string& path) {
     last = line;
     if (line.rfind("Error", 0) == 0) error = line;
   }
-  if (!error.empty()) return error;
+  if (!error.empty() || errors_only) return error;
   return last.empty() ? std::string("no message") : last;
 }
 
@@ -35,8 +35,9 @@ OutputToFile::OutputToFile(const std::string& path) {
   if (fd < 0) return;  // nowhere to send it: leave the streams as they are
   saved_out_ = ::dup(1);
   saved_err_ = ::dup(2);
-  ::dup2(fd, 1);
-  ::dup2(fd, 2);
+  // Redirect only what can be restored.
+  if (saved_out_ >= 0) ::dup2(fd, 1);
+  if (saved_err_ >= 0) ::dup2(fd, 2);
   ::close(fd);
 }
 

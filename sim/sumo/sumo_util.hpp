@@ -14,8 +14,9 @@ inline constexpr const char* kLaneTypeParam = "aimppi.lane_type";
 
 // A number as SUMO's XML takes it (shortest round-trip form).
 std::string fmt(double v);
-// The last line of a log file that starts with "Error" (else its last line).
-std::string last_error_line(const std::string& path);
+// The last line of a log file that starts with "Error" (else its last line,
+// or "" when errors_only).
+std::string last_error_line(const std::string& path, bool errors_only = false);
 // options.work_dir (created) or a new folder in the temp dir.
 Status make_work_dir(const SumoOptions& options, std::string* dir);
 // Runs a program (PATH searched) with stdout and stderr appended to log_path.

@@ -74,7 +74,7 @@ TEST(SumoOptions, ValidateNamesTheField) {
   EXPECT_EQ(s.code(), StatusCode::kInvalidOption);
   EXPECT_NE(std::string(s.message()).find("observe-range"), std::string::npos) << s.message();
   o = SumoOptions();
-  o.sigma = std::nan("");
+  o.driver_sigma = std::nan("");
   EXPECT_FALSE(o.validate());
   o = SumoOptions();
   o.lateral_resolution = 0.05;
@@ -160,6 +160,14 @@ TEST(SumoEpisode, TheLeftTurnMapHasTheTurnAndTheOncomingLane) {
   }
   EXPECT_TRUE(turn);
   EXPECT_TRUE(oncoming);
+  // The route runs through every piece of the turn (SUMO splits it where a
+  // turning car waits): each turn lane's points lie on it.
+  for (const Lane& l : ep.map.lanes) {
+    if (l.type != LaneType::kTurn) continue;
+    for (const Point2& p : l.centerline) {
+      EXPECT_LT(std::abs(ep.scenario.ego_route.project(p).d), 0.05) << "turn lane " << l.id;
+    }
+  }
   fs::remove_all(o.work_dir);
 }
 

@@ -58,7 +58,7 @@ struct SumoOptions {
   double map_range = 40.0;          // m, lanes this close to the ego's route are mapped, (0, 500]
   double lateral_resolution = 0.8;  // m, SUMO's sublane width: drivers perceive a vehicle that
                                     // occupies part of their lane; 0: the lane-based model, [0, 2]
-  double sigma = 0.2;            // SUMO's driver imperfection (Krauss sigma) of the agents, [0, 1]
+  double driver_sigma = 0.2;     // SUMO's driver imperfection (Krauss sigma) of the agents, [0, 1]
   double depart_timeout = 30.0;  // s the ego of a user network may take to depart, [0, 3600]
   std::string netconvert = "netconvert";  // the program that builds networks (PATH searched)
   std::string work_dir;  // networks, routes and SUMO's log; "" = a new folder in the temp dir
@@ -113,12 +113,13 @@ struct SumoEpisode {
   EpisodeLog log;     // as far as it ran (also when the run failed mid-episode)
   Scenario scenario;  // run_scenario: the scenario with SUMO's route as ego_route and
                       // its route marks carried over; run_network: the lanes only
-  Map map;            // the planner's map (SUMO lanes, ids 1..)
-  std::vector<std::string> lane_names;   // SUMO lane id of map lane i
+  Map map;            // every lane the planner may get: SUMO's lanes within map_range of the route
+                      // (ids 1..); each step those passing within observe_range of the ego
+  std::vector<std::string> lane_names;   // SUMO lane id of map lane i (id i + 1)
   std::vector<std::string> vehicle_ids;  // SUMO id of log agent i
   int sumo_collision_step = -1;          // first step SUMO reported a collision of the ego
   std::string sumo_collision_with;       // its SUMO id
-  int sumo_collisions = 0;               // collisions SUMO reported (any vehicles)
+  int sumo_collisions = 0;               // pairs of vehicles SUMO reported colliding (any)
   bool route_completed = false;          // run_network: the ego reached its route's end
   std::string sumo_log;                  // SUMO's message log
   std::string error;                     // the failure, when the run stopped early
