@@ -49,6 +49,17 @@ std::string_view to_string(DeadlockReason r) {
   return "unknown";
 }
 
+void ego_motion(const EpisodeLog& log, double* mean_velocity, double* travelled_distance) {
+  const int K = log.num_steps;
+  double vsum = 0.0, dist = 0.0;
+  for (int k = 0; k < K; ++k) vsum += log.ego[k].speed;
+  for (int k = 1; k < K; ++k) {
+    dist += std::hypot(log.ego[k].x - log.ego[k - 1].x, log.ego[k].y - log.ego[k - 1].y);
+  }
+  *mean_velocity = K > 0 ? vsum / K : 0.0;
+  *travelled_distance = dist;
+}
+
 Metrics compute_metrics(const Scenario& sc, const EpisodeLog& log, const MetricOptions& o) {
   Metrics m;
   const int K = log.num_steps;
@@ -57,13 +68,7 @@ Metrics compute_metrics(const Scenario& sc, const EpisodeLog& log, const MetricO
   m.duration = (K - 1) * dt;
   m.termination = log.termination;
 
-  double vsum = 0.0;
-  for (int k = 0; k < K; ++k) vsum += log.ego[k].speed;
-  m.mean_velocity = vsum / K;
-  for (int k = 1; k < K; ++k) {
-    m.travelled_distance +=
-        std::hypot(log.ego[k].x - log.ego[k - 1].x, log.ego[k].y - log.ego[k - 1].y);
-  }
+  ego_motion(log, &m.mean_velocity, &m.travelled_distance);
 
   // Collision: the first step at which the ego's box overlaps an agent's or a barrier.
   int k_col = -1;

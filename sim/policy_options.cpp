@@ -150,4 +150,18 @@ EgoTask make_ego_task(const Scenario& sc, const Road* road, const Map* map) {
   return t;
 }
 
+Status act_checked(EgoController& controller, const Observation& obs, Control* u,
+                   ControllerReport* report) {
+  if (Status s = controller.act(obs, u, report); !s) {
+    return Status::format(s.code(), "controller '%s' at t = %.1f s: %s", controller.name().c_str(),
+                          obs.time, std::string(s.message()).c_str());
+  }
+  if (!std::isfinite(u->accel) || !std::isfinite(u->steering_rate)) {
+    return Status::format(StatusCode::kInvalidInput,
+                          "controller '%s' at t = %.1f s: non-finite control (%g, %g)",
+                          controller.name().c_str(), obs.time, u->accel, u->steering_rate);
+  }
+  return Status::ok();
+}
+
 }  // namespace aimppi::sim

@@ -300,15 +300,7 @@ Status Episode::act(int k) {
   obs.ego = ego;
   obs.agents = &tracks;
   ControllerReport report;
-  if (Status s = controller.act(obs, &u, &report); !s) {
-    return Status::format(s.code(), "controller '%s' at t = %.1f s: %s", controller.name().c_str(),
-                          obs.time, std::string(s.message()).c_str());
-  }
-  if (!std::isfinite(u.accel) || !std::isfinite(u.steering_rate)) {
-    return Status::format(StatusCode::kInvalidInput,
-                          "controller '%s' at t = %.1f s: non-finite control (%g, %g)",
-                          controller.name().c_str(), obs.time, u.accel, u.steering_rate);
-  }
+  if (Status s = act_checked(controller, obs, &u, &report); !s) return s;
   if (report.values.size() != channels) {
     return Status::format(StatusCode::kInternal,
                           "controller '%s': reported %zu values for %zu channels",

@@ -205,15 +205,7 @@ Status Loop::act(int k) {
   obs.ego = ego;
   obs.agents = &tracks;
   ControllerReport report;
-  if (Status s = controller.act(obs, &u, &report); !s) {
-    return Status::format(s.code(), "controller '%s' at t = %.1f s: %s", controller.name().c_str(),
-                          obs.time, std::string(s.message()).c_str());
-  }
-  if (!std::isfinite(u.accel) || !std::isfinite(u.steering_rate)) {
-    return Status::format(StatusCode::kInvalidInput,
-                          "controller '%s' at t = %.1f s: non-finite control (%g, %g)",
-                          controller.name().c_str(), obs.time, u.accel, u.steering_rate);
-  }
+  if (Status s = act_checked(controller, obs, &u, &report); !s) return s;
   report.values.resize(channels, kNan);
   ep.log.reports.insert(ep.log.reports.end(), report.values.begin(), report.values.end());
   for (std::size_t p = 0; p < plan_points; ++p) {
@@ -449,13 +441,7 @@ NetworkMetrics network_metrics(const SumoEpisode& ep) {
   m.collision_time = kNan;
   if (K == 0) return m;
   m.duration = (K - 1) * log.dt;
-  double v = 0.0;
-  for (int k = 0; k < K; ++k) v += log.ego[k].speed;
-  m.mean_velocity = v / K;
-  for (int k = 1; k < K; ++k) {
-    m.travelled_distance +=
-        std::hypot(log.ego[k].x - log.ego[k - 1].x, log.ego[k].y - log.ego[k - 1].y);
-  }
+  ego_motion(log, &m.mean_velocity, &m.travelled_distance);
   const Path& route = ep.scenario.ego_route;
   m.route_length = route.length();
   const Box eb0 = ego_box(ep.scenario.vehicle, log.ego.front());

@@ -115,6 +115,11 @@ class EgoController {
   virtual bool agent_independent() const { return false; }
 };
 
+// controller.act(), with a failure or a non-finite control named by the
+// controller and the time (what a world does with its controller each step).
+Status act_checked(EgoController& controller, const Observation& obs, Control* control,
+                   ControllerReport* report);
+
 enum class PolicyKind : std::uint8_t {
   kLaneFollow,
   kGapAccept,

@@ -51,6 +51,9 @@ struct Metrics {
 Metrics compute_metrics(const Scenario& scenario, const EpisodeLog& log,
                         const MetricOptions& options = MetricOptions());
 
+// The ego's mean speed over the log's states and its rear axle's path length.
+void ego_motion(const EpisodeLog& log, double* mean_velocity, double* travelled_distance);
+
 // Mean and (population) standard deviation; NaN entries are skipped.
 struct MeanStd {
   double mean = 0.0;
