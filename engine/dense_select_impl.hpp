@@ -13,6 +13,7 @@
 #endif
 
 #include "engine/dense.hpp"
+#include "engine/nearest_insert.hpp"
 
 namespace aimppi::engine {
 namespace {
@@ -149,16 +150,7 @@ int nearest_impl(const float* px, const float* py, int n, float x, float y, floa
     while (mask != 0) {
       const int k = __builtin_ctz(mask);
       mask &= mask - 1;
-      const float d = dist[b0 + k];
-      if (cnt == cap && !(d < best_d[cap - 1])) continue;
-      int p = cnt < cap ? cnt++ : cap - 1;
-      while (p > 0 && d < best_d[p - 1]) {
-        best_d[p] = best_d[p - 1];
-        best_i[p] = best_i[p - 1];
-        --p;
-      }
-      best_d[p] = d;
-      best_i[p] = b0 + k;
+      cnt = insert_nearest(dist[b0 + k], b0 + k, cnt, cap, best_d, best_i);
     }
   }
   return cnt;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "engine/nearest_insert.hpp"
+
 namespace aimppi::engine {
 namespace {
 
@@ -31,22 +33,6 @@ inline void edge_feature(float xi, float yi, float ci, float si, float xj, float
   f[3] = cj * ci + sj * si;
   f[4] = sj * ci - cj * si;
   f[5] = tau_over_window;
-}
-
-// Keeps the `cap` smallest d (d <= r2) in ascending order, ties to the lower
-// index (candidates arrive in increasing index); returns the new count.
-inline int insert_nearest(float d, std::int32_t index, int cnt, int cap, float* best_d,
-                          std::int32_t* best_i) {
-  if (cnt == cap && !(d < best_d[cap - 1])) return cnt;
-  int p = cnt < cap ? cnt++ : cap - 1;
-  while (p > 0 && d < best_d[p - 1]) {
-    best_d[p] = best_d[p - 1];
-    best_i[p] = best_i[p - 1];
-    --p;
-  }
-  best_d[p] = d;
-  best_i[p] = index;
-  return cnt;
 }
 
 template <typename T>
