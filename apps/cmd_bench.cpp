@@ -79,10 +79,14 @@ struct Rates {
   }
 };
 
+// Per-cycle stage series: the seven spans of StageTimes (prepare, rollout,
+// cluster, predict, risk, update, encode), then the work of predict and risk.
+constexpr int kStageSeries = 9;
+
 // Timed cycles of the planner on the workload, closed loop on its own
 // plans; false (said on stderr) when the planner falls back.
 struct CycleSamples {
-  std::vector<double> ms, stage[7], flops, risk_flops, chosen_tracking, chosen_risk,
+  std::vector<double> ms, stage[kStageSeries], flops, risk_flops, chosen_tracking, chosen_risk,
       largest_cluster;
 };
 
@@ -108,9 +112,10 @@ bool time_cycles(Planner& planner, Workload& w, const std::string& name, const A
     if (c >= warmup) {
       ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       const auto& t = plan.diagnostics.times;
-      const double v[7] = {t.prepare_ms, t.rollout_ms, t.cluster_ms, t.predict_ms,
-                           t.risk_ms,    t.update_ms,  t.encode_ms};
-      for (int i = 0; i < 7; ++i) stage[i].push_back(v[i]);
+      const double v[kStageSeries] = {t.prepare_ms, t.rollout_ms,      t.cluster_ms,
+                                      t.predict_ms, t.risk_ms,         t.update_ms,
+                                      t.encode_ms,  t.predict_work_ms, t.risk_work_ms};
+      for (int i = 0; i < kStageSeries; ++i) stage[i].push_back(v[i]);
       flops.push_back(plan.diagnostics.counted_flops);
       risk_flops.push_back(plan.diagnostics.counted_risk_flops);
       // The chosen plan's cost (for comparing plan quality with another
@@ -161,14 +166,19 @@ void report_products(const PlannerOptions& opt, const Workload& w, const CycleSa
     st[names[i]] = quantile(stage[i], 0.5);
     t << " " << names[i] << " " << quantile(stage[i], 0.5);
   }
-  t << "\n";
+  t << "\n  work of the overlapping stages [thread-ms]: predict " << quantile(stage[7], 0.5)
+    << " risk " << quantile(stage[8], 0.5) << "\n";
   j["stage_median_ms"] = st;
+  j["stage_work_median_ms"] = {{"predict", quantile(stage[7], 0.5)},
+                               {"risk", quantile(stage[8], 0.5)}};
   j["clusters"] = opt.prediction.clusters;
   j["rollouts"] = opt.prediction.rollouts;
   j["agents"] = static_cast<int>(w.scene.agents.size());
   j["largest_cluster_share_median"] = quantile(largest_cluster, 0.5);
   j["predictor_flops"] = flop;
-  const double rflop = quantile(risk_flops, 0.5), risk_ms = quantile(stage[4], 0.5);
+  // The risk rate over the stage's work (thread-ms), not its span, which
+  // overlaps the predictor's.
+  const double rflop = quantile(risk_flops, 0.5), risk_ms = quantile(stage[8], 0.5);
   j["risk_flops"] = rflop;
   j["risk_gflops_per_s"] = risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0;
   j["cycle_flops"] = flop + rflop;
@@ -207,7 +217,7 @@ void report_products(const PlannerOptions& opt, const Workload& w, const CycleSa
     << threads << " thread(s); matrix product on one core (" << gemm_isa << "): " << gemm
     << " GFLOP/s" << (bf16_active ? ", bf16 " + std::to_string(gemm_bf16) + " GFLOP/s" : "") << "\n"
     << "  risk: " << rflop / 1e9 << " GFLOP counted ("
-    << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s over the stage's span)\n"
+    << (risk_ms > 0 ? rflop / (risk_ms * 1e-3) / 1e9 : 0.0) << " GFLOP/s over the stage's work)\n"
     << "  floor (cycle FLOPs at the float32 product rate x threads): " << floor_ms
     << " ms, median / floor " << (floor_ms > 0 ? median / floor_ms : 0.0) << "\n"
     << "  matrix product on " << threads << " thread(s) at once: " << rates.all << " GFLOP/s"

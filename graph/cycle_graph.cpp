@@ -20,6 +20,7 @@ std::int64_t ticks(std::chrono::steady_clock::time_point t) {
 void CycleGraph::Span::reset() {
   first = INT64_MAX;
   last = INT64_MIN;
+  busy = 0;
 }
 
 void CycleGraph::Span::record(Clock::time_point a, Clock::time_point b) {
@@ -29,12 +30,17 @@ void CycleGraph::Span::record(Clock::time_point a, Clock::time_point b) {
   v = last.load();
   while (ticks(b) > v && !last.compare_exchange_weak(v, ticks(b))) {
   }
+  busy.fetch_add(ticks(b) - ticks(a));
 }
 
 double CycleGraph::Span::ms() const {
   if (first.load() == INT64_MAX) return 0.0;
   return std::chrono::duration<double, std::milli>(Clock::duration(last.load() - first.load()))
       .count();
+}
+
+double CycleGraph::Span::busy_ms() const {
+  return std::chrono::duration<double, std::milli>(Clock::duration(busy.load())).count();
 }
 
 CycleGraph::CycleGraph(MppiCore& core, InteractionStage* interaction, const PlannerOptions& options,
@@ -226,6 +232,8 @@ Status CycleGraph::run(Plan& plan, Clock::time_point started) {
     t.cluster_ms = ms_between(chunks_done_, cluster_done_);
     t.predict_ms = predict_span_.ms();
     t.risk_ms = risk_span_.ms();
+    t.predict_work_ms = predict_span_.busy_ms();
+    t.risk_work_ms = risk_span_.busy_ms();
     // Thread-ms per predicted cluster and of the whole risk stage (spans
     // times the threads they could use: a core taken by another process
     // shows as a longer span), smoothed, for the next cycle's budget.

@@ -67,12 +67,14 @@ class CycleGraph {
   using Clock = std::chrono::steady_clock;
   using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
 
-  // Earliest start and latest end of concurrently running nodes of a stage.
+  // Earliest start and latest end of concurrently running nodes of a stage,
+  // and the sum of their durations.
   struct Span {
-    std::atomic<std::int64_t> first{0}, last{0};
+    std::atomic<std::int64_t> first{0}, last{0}, busy{0};
     void reset();
     void record(Clock::time_point a, Clock::time_point b);
     double ms() const;
+    double busy_ms() const;
   };
 
   void on_cluster();

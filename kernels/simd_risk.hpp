@@ -7,12 +7,36 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "kernels/kernels.hpp"
 #include "kernels/simd_common.hpp"
 #include "kernels/simd_disk.hpp"
 
 namespace aimppi::kernels::detail {
+
+// The table's reach (m, between an ego and an agent circle centre): from it
+// on the disk probability is the table's tail, exactly 0. With a margin for
+// the rounding of d, t and q.
+template <class A>
+inline float table_reach(const RiskGeometry& g) {
+  const double t_end = static_cast<double>(g.table_size - 1 - g.table_rim) / g.table_inv_step;
+  return static_cast<float>((g.ego_radius + g.agent_radius + t_end * g.sigma) * 1.001 + 1e-3);
+}
+
+// table[j] for the lanes of j. xsimd 8's gather reaches the hardware gather
+// through a generic per-lane fallback here (a call per batch in the
+// profile); the intrinsics are used directly where the ISA has them.
+template <class A>
+inline Floats<A> gather_table(const float* table, const xsimd::batch<std::int32_t, A>& j) {
+  if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
+    return _mm512_i32gather_ps(j, table, sizeof(float));
+  } else if constexpr (std::is_base_of_v<xsimd::avx2, A>) {
+    return _mm256_i32gather_ps(table, j, sizeof(float));
+  } else {
+    return Floats<A>::gather(table, j);
+  }
+}
 
 // Linear interpolation in the geometry's disk table at the rim offset t
 // (see RiskGeometry): lanes beyond the table give 0, lanes below it the
@@ -24,19 +48,19 @@ inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& t) {
   using I = xsimd::batch<std::int32_t, A>;
   const F end(static_cast<float>(g.table_size - 1 - g.table_rim));
   const F q = t * F(g.table_inv_step);
-  const auto inside = q < end;  // false for NaN too
-  const F outside = xsimd::select(xsimd::isnan(t), t, F(0.0f));
-  if (!xsimd::any(inside)) return outside;
-  const F qc = xsimd::select(inside, q, F(0.0f));
-  const F fl = xsimd::floor(qc);
+  if (!xsimd::any(q < end)) return xsimd::select(xsimd::isnan(t), t, F(0.0f));
+  // q is clamped into [first entry, end]: below, j = 0 with f = 0 gives the
+  // first entry; at or beyond the end, j = the last but one with f = 1
+  // gives last + (0 - last) = +0 exactly, as the table's tail. A NaN lane
+  // reads a valid entry and is given its NaN back at the end.
   const F first(-static_cast<float>(g.table_rim));  // the first entry's offset, in entries
-  const auto below = fl < first;
-  const I j = xsimd::batch_cast<std::int32_t>(xsimd::select(below, first, fl)) + I(g.table_rim);
-  const F f = xsimd::select(below, F(0.0f), qc - fl);
-  const F p0 = F::gather(g.table, j);
-  const F p1 = F::gather(g.table + 1, j);
-  const F p = xsimd::fma(f, p1 - p0, p0);
-  return xsimd::select(inside, p, outside);
+  const F qc = xsimd::min(xsimd::max(q, first), end);
+  const F fl = xsimd::min(xsimd::floor(qc), end - F(1.0f));
+  const I j = xsimd::batch_cast<std::int32_t>(fl) + I(g.table_rim);
+  const F f = qc - fl;
+  const F p0 = gather_table<A>(g.table, j);
+  const F p1 = gather_table<A>(g.table + 1, j);
+  return xsimd::select(xsimd::isnan(t), t, xsimd::fma(f, p1 - p0, p0));
 }
 
 template <class A, class Io>
@@ -75,10 +99,7 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
     bx1 = reduce_max<A>(xx, -INFINITY);
     by0 = reduce_min<A>(ny, INFINITY);
     by1 = reduce_max<A>(xy, -INFINITY);
-    const double t_end = static_cast<double>(g.table_size - 1 - g.table_rim) / g.table_inv_step;
-    const float reach =
-        static_cast<float>((g.ego_radius + g.agent_radius + t_end * g.sigma) * 1.001 +
-                           1e-3);  // m, between circle centres
+    const float reach = table_reach<A>(g);
     reach2 = reach * reach;
   }
   F acc(0.0f);
@@ -115,11 +136,195 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
   io.store(survival, io.load(survival) * (F(1.0f) - acc));
 }
 
+// Ego poses within the table's reach of a mixture, compacted: the lanes of a
+// block of kCullBlock samples whose ego circles come within reach of the box
+// around every component's agent circles. The others would add exactly 0 to
+// every component's term (p = 0, survival unchanged), so they are written
+// directly and never evaluated.
+inline constexpr int kCullBlock = 256;
+
+// The agent circle centres of every component of a mixture ([circle][h],
+// as risk_batch forms them), computed once per call for all its batches.
+inline constexpr int kCullMaxHyps = 256;  // prediction.rollouts' bound
+struct MixtureCircles {
+  alignas(64) float x[RiskGeometry::kMaxCircles][kCullMaxHyps];
+  alignas(64) float y[RiskGeometry::kMaxCircles][kCullMaxHyps];
+};
+
+// risk_batch for lanes already culled to the mixture's reach: every
+// component is evaluated (one far from all these lanes adds exactly 0, as
+// its test in risk_batch would have skipped it), from the precomputed
+// centres.
+template <class A, class Io>
+inline void near_batch(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
+                       const float* es, const MixtureCircles& mc, const float* w, int hyps,
+                       float* p, float* survival, const Io& io) {
+  using F = Floats<A>;
+  const F x = io.load(ex), y = io.load(ey), c = io.load(ec), s = io.load(es);
+  F cx[RiskGeometry::kMaxCircles], cy[RiskGeometry::kMaxCircles];
+  for (int e = 0; e < g.ego_circles; ++e) {
+    cx[e] = x + F(g.ego_offsets[e]) * c;
+    cy[e] = y + F(g.ego_offsets[e]) * s;
+  }
+  const F inv_sigma(static_cast<float>(1.0 / g.sigma));
+  const F r_pair(g.ego_radius + g.agent_radius);
+  F acc(0.0f);
+  for (int h = 0; h < hyps; ++h) {
+    F d2_min(INFINITY);
+    for (int a = 0; a < g.agent_circles; ++a) {
+      const F mx(mc.x[a][h]), my(mc.y[a][h]);
+      for (int e = 0; e < g.ego_circles; ++e) {
+        const F dx = mx - cx[e], dy = my - cy[e];
+        d2_min = xsimd::min(dx * dx + dy * dy, d2_min);
+      }
+    }
+    const F t = (xsimd::sqrt(d2_min) - r_pair) * inv_sigma;
+    acc = xsimd::fma(F(w[h]), table_batch<A>(g, t), acc);
+  }
+  acc = xsimd::min(acc, F(1.0f));
+  io.store(p, acc);
+  io.store(survival, io.load(survival) * (F(1.0f) - acc));
+}
+
+struct CullBox {
+  float x0, x1, y0, y1;  // m, the box around every agent circle centre of the mixture
+};
+
+// The box around the mixture's agent circle centres; false when a pose or a
+// weight is not finite (then nothing is culled, so that it propagates as
+// without culling).
+template <class A>
+inline bool mixture_box(const RiskGeometry& g, const float* ax, const float* ay, const float* ac,
+                        const float* as, const float* w, int hyps, CullBox* box,
+                        MixtureCircles* mc) {
+  float x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (int h = 0; h < hyps; ++h) {
+    if (!std::isfinite(w[h])) return false;
+    for (int a = 0; a < g.agent_circles; ++a) {
+      const float mx = ax[h] + g.agent_offsets[a] * ac[h];
+      const float my = ay[h] + g.agent_offsets[a] * as[h];
+      if (!std::isfinite(mx) || !std::isfinite(my)) return false;
+      mc->x[a][h] = mx;
+      mc->y[a][h] = my;
+      x0 = mx < x0 ? mx : x0;
+      x1 = mx > x1 ? mx : x1;
+      y0 = my < y0 ? my : y0;
+      y1 = my > y1 ? my : y1;
+    }
+  }
+  *box = {x0, x1, y0, y1};
+  return true;
+}
+
+// The lanes of a mask as bits (lane l: bit l).
+template <class A>
+inline unsigned lane_bits(const xsimd::batch_bool<float, A>& m) {
+  if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
+    return static_cast<unsigned>(static_cast<__mmask16>(m));
+  } else if constexpr (std::is_base_of_v<xsimd::avx, A>) {
+    return static_cast<unsigned>(_mm256_movemask_ps(m));
+  } else if constexpr (std::is_base_of_v<xsimd::sse2, A>) {
+    return static_cast<unsigned>(_mm_movemask_ps(m));
+  } else {
+    alignas(64) float buf[kLanes<A>];
+    xsimd::select(m, Floats<A>(1.0f), Floats<A>(0.0f)).store_aligned(buf);
+    unsigned bits = 0;
+    for (int l = 0; l < kLanes<A>; ++l) bits |= buf[l] != 0.0f ? 1u << l : 0u;
+    return bits;
+  }
+}
+
+// Lanes of one batch that must be evaluated: a lane is near when its ego
+// circles' box comes within `reach` of the mixture's box, or when its pose
+// is not finite. Returns the near lanes as bits (lane l: bit l).
+template <class A, class Io>
+inline unsigned near_lanes(const RiskGeometry& g, const CullBox& box, float reach2, const float* ex,
+                           const float* ey, const float* ec, const float* es, const Io& io) {
+  using F = Floats<A>;
+  const F x = io.load(ex), y = io.load(ey), c = io.load(ec), s = io.load(es);
+  F lx(INFINITY), hx(-INFINITY), ly(INFINITY), hy(-INFINITY);
+  for (int e = 0; e < g.ego_circles; ++e) {
+    const F cx = x + F(g.ego_offsets[e]) * c, cy = y + F(g.ego_offsets[e]) * s;
+    lx = xsimd::min(lx, cx);
+    hx = xsimd::max(hx, cx);
+    ly = xsimd::min(ly, cy);
+    hy = xsimd::max(hy, cy);
+  }
+  const F zero(0.0f);
+  const F dx = xsimd::max(xsimd::max(F(box.x0) - hx, lx - F(box.x1)), zero);
+  const F dy = xsimd::max(xsimd::max(F(box.y0) - hy, ly - F(box.y1)), zero);
+  const auto finite =
+      xsimd::isfinite(x) && xsimd::isfinite(y) && xsimd::isfinite(c) && xsimd::isfinite(s);
+  return lane_bits<A>(!finite || (dx * dx + dy * dy < F(reach2)));
+}
+
+// One block of at most kCullBlock lanes: the near ones are packed, evaluated
+// by risk_batch (which also skips the components far from each packed
+// batch), and written back; the others get p = 0.
+template <class A>
+void culled_block(const RiskGeometry& g, const CullBox& box, float reach2, const float* ex,
+                  const float* ey, const float* ec, const float* es, int n,
+                  const MixtureCircles& mc, const float* w, int hyps, float* p, float* survival) {
+  constexpr int kW = kLanes<A>;
+  alignas(64) float px[kCullBlock], py[kCullBlock], pc[kCullBlock], ps[kCullBlock];
+  alignas(64) float pp[kCullBlock], pv[kCullBlock];
+  int idx[kCullBlock];
+  int m = 0;
+  for (int i = 0; i < n; i += kW) {
+    const int rem = n - i < kW ? n - i : kW;
+    unsigned bits =
+        rem == kW ? near_lanes<A>(g, box, reach2, ex + i, ey + i, ec + i, es + i, FullIo<A>{})
+                  : near_lanes<A>(g, box, reach2, ex + i, ey + i, ec + i, es + i, TailIo<A>{rem});
+    // Far lanes get p = 0 (their survival * (1 - 0) is unchanged); the near
+    // ones are overwritten below.
+    if (rem == kW) {
+      Floats<A>(0.0f).store_unaligned(p + i);
+    } else {
+      bits &= (1u << rem) - 1u;
+      for (int l = 0; l < rem; ++l) p[i + l] = 0.0f;
+    }
+    for (; bits != 0u; bits &= bits - 1u) idx[m++] = i + __builtin_ctz(bits);
+  }
+  for (int j = 0; j < m; ++j) {
+    px[j] = ex[idx[j]];
+    py[j] = ey[idx[j]];
+    pc[j] = ec[idx[j]];
+    ps[j] = es[idx[j]];
+    pv[j] = survival[idx[j]];
+  }
+  int j = 0;
+  for (; j + kW <= m; j += kW) {
+    near_batch<A>(g, px + j, py + j, pc + j, ps + j, mc, w, hyps, pp + j, pv + j, FullIo<A>{});
+  }
+  if (j < m) {
+    near_batch<A>(g, px + j, py + j, pc + j, ps + j, mc, w, hyps, pp + j, pv + j, TailIo<A>{m - j});
+  }
+  for (int k = 0; k < m; ++k) {
+    p[idx[k]] = pp[k];
+    survival[idx[k]] = pv[k];
+  }
+}
+
 template <class A>
 void simd_mixture_risk(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
                        const float* es, int n, const float* ax, const float* ay, const float* ac,
                        const float* as, const float* w, int hyps, float* p, float* survival) {
   constexpr int kW = kLanes<A>;
+  // With the table, lanes beyond its reach of the whole mixture are culled
+  // first (each lane's result depends on its own pose alone, so the packed
+  // evaluation gives every lane the bits it would get unpacked).
+  CullBox box{};
+  MixtureCircles mc;
+  if (g.table != nullptr && hyps <= kCullMaxHyps &&
+      mixture_box<A>(g, ax, ay, ac, as, w, hyps, &box, &mc)) {
+    const float reach = table_reach<A>(g);
+    for (int b = 0; b < n; b += kCullBlock) {
+      const int len = n - b < kCullBlock ? n - b : kCullBlock;
+      culled_block<A>(g, box, reach * reach, ex + b, ey + b, ec + b, es + b, len, mc, w, hyps,
+                      p + b, survival + b);
+    }
+    return;
+  }
   int i = 0;
   for (; i + kW <= n; i += kW) {
     risk_batch<A>(g, ex + i, ey + i, ec + i, es + i, ax, ay, ac, as, w, hyps, p + i, survival + i,

@@ -34,6 +34,12 @@ struct StageTimes {
   double risk_ms = 0.0;     // mixture weights and collision risk
   double update_ms = 0.0;   // weights, weighted sum, shift, plan trajectory
   double total_ms = 0.0;
+  // The stages above are spans (first start to last end of their tasks), so
+  // stages that overlap in the flow graph both count the shared time. The
+  // work of the two largest is also given as thread-ms summed over their
+  // tasks, which does not depend on the overlap.
+  double predict_work_ms = 0.0;
+  double risk_work_ms = 0.0;
 };
 
 // What the predictor expects of one interacting agent under the chosen plan:

@@ -82,7 +82,9 @@ PyPlan to_python(const Plan& plan) {
                              {"predict_ms", st.predict_ms},
                              {"risk_ms", st.risk_ms},
                              {"update_ms", st.update_ms},
-                             {"total_ms", st.total_ms}}) {
+                             {"total_ms", st.total_ms},
+                             {"predict_work_ms", st.predict_work_ms},
+                             {"risk_work_ms", st.risk_work_ms}}) {
     p.times[k] = v;
   }
   p.cycle = d.cycle;

@@ -202,6 +202,55 @@ TEST(Risk, FarComponentsAreSkippedExactly) {
   }
 }
 
+// With the table, the SIMD kernels first cull the ego poses beyond the
+// table's reach of the box around the whole mixture, in blocks of 256
+// lanes. Over a spread of ego poses (most far, some near, several blocks),
+// every lane agrees with the scalar kernel on the same table, a lane the
+// scalar kernel gives exactly 0 is exactly 0 with its survival unchanged,
+// and a NaN pose among far lanes is evaluated as the scalar kernel does it
+// (not culled). More components than
+// the cull handles (256) take the unculled path and agree as well.
+TEST(Risk, FarEgoPosesAreCulledExactly) {
+  std::vector<float> table;
+  const RiskGeometry g = with_table(car_geometry(0.6f), 512, &table);
+  for (int n : {5, 64, 255, 256, 257, 700}) {
+    for (int hyps : {1, 16, 300}) {
+      TestRng rng(977 + n + hyps);
+      EgoPoses e(rng, n, 60.0f);
+      e.x[n / 2] = NAN;
+      Mixture m = random_mixture(rng, hyps, 3.0f);
+      for (int h = 0; h < hyps; ++h) m.x[h] += 10.0f;
+      Buffer<float> p_ref(n), s_ref(n, 0, 0.7f);
+      scalar_kernels().mixture_risk(g, e.x.data(), e.y.data(), e.c.data(), e.s.data(), n,
+                                    m.x.data(), m.y.data(), m.c.data(), m.s.data(), m.w.data(),
+                                    hyps, p_ref.data(), s_ref.data());
+      int zeros = 0;
+      for (const KernelTable* k : usable_kernels()) {
+        Buffer<float> p(n, 3), surv(n, 1, 0.7f);
+        k->mixture_risk(g, e.x.data(), e.y.data(), e.c.data(), e.s.data(), n, m.x.data(),
+                        m.y.data(), m.c.data(), m.s.data(), m.w.data(), hyps, p.data(),
+                        surv.data());
+        for (int i = 0; i < n; ++i) {
+          if (std::isnan(p_ref[i])) {
+            EXPECT_TRUE(std::isnan(p[i])) << k->isa << " n = " << n << ": " << p[i];
+            continue;
+          }
+          EXPECT_NEAR(p[i], p_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
+          EXPECT_NEAR(surv[i], s_ref[i], 2e-6) << k->isa << " n = " << n << " i = " << i;
+          if (p_ref[i] == 0.0f) {
+            ++zeros;
+            EXPECT_EQ(p[i], 0.0f) << k->isa << " n = " << n << " i = " << i;
+            EXPECT_EQ(surv[i], 0.7f) << k->isa << " n = " << n << " i = " << i;
+          }
+        }
+      }
+      if (n >= 64) {
+        EXPECT_GT(zeros, 0) << "n = " << n;  // the case culls something
+      }
+    }
+  }
+}
+
 TEST(Risk, OneCircleEachIsTheDiskProbability) {
   RiskGeometry g;
   g.ego_circles = g.agent_circles = 1;
