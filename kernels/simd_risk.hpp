@@ -24,17 +24,33 @@ inline float table_reach(const RiskGeometry& g) {
   return static_cast<float>((g.ego_radius + g.agent_radius + t_end * g.sigma) * 1.001 + 1e-3);
 }
 
-// table[j] for the lanes of j. xsimd 8's gather reaches the hardware gather
-// through a generic per-lane fallback here (a call per batch in the
-// profile); the intrinsics are used directly where the ISA has them.
+// table[j] and table[j + 1] for the lanes of j (p0, p1). On AVX2 one 64-bit
+// gather per four lanes fetches both entries (unaligned pairs), half the
+// element loads of two float gathers, and xsimd 8's float gather would go
+// through a per-lane fallback call. Other ISAs use xsimd's gather.
 template <class A>
-inline Floats<A> gather_table(const float* table, const xsimd::batch<std::int32_t, A>& j) {
-  if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
-    return _mm512_i32gather_ps(j, table, sizeof(float));
-  } else if constexpr (std::is_base_of_v<xsimd::avx2, A>) {
-    return _mm256_i32gather_ps(table, j, sizeof(float));
+inline void gather_pair(const float* table, const xsimd::batch<std::int32_t, A>& j, Floats<A>* p0,
+                        Floats<A>* p1) {
+  if constexpr (std::is_base_of_v<xsimd::avx2, A> && !std::is_base_of_v<xsimd::avx512f, A>) {
+    const __m256i idx = j;
+    const auto* base = reinterpret_cast<const double*>(table);
+    // The masked form with every lane on: GCC 12 warns that the unmasked
+    // one reads an uninitialised source.
+    const __m256d none = _mm256_setzero_pd();
+    const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    const __m256 lo =
+        _mm256_castpd_ps(_mm256_mask_i32gather_pd(none, base, _mm256_castsi256_si128(idx), all, 4));
+    const __m256 hi = _mm256_castpd_ps(
+        _mm256_mask_i32gather_pd(none, base, _mm256_extracti128_si256(idx, 1), all, 4));
+    // Within each 128-bit half: lanes (0, 1) of lo, then (4, 5) of hi, etc.;
+    // the 64-bit permute puts the lanes back in order.
+    const __m256 even = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 odd = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
+    *p0 = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(even), _MM_SHUFFLE(3, 1, 2, 0)));
+    *p1 = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(odd), _MM_SHUFFLE(3, 1, 2, 0)));
   } else {
-    return Floats<A>::gather(table, j);
+    *p0 = Floats<A>::gather(table, j);
+    *p1 = Floats<A>::gather(table + 1, j);
   }
 }
 
@@ -43,12 +59,11 @@ inline Floats<A> gather_table(const float* table, const xsimd::batch<std::int32_
 // first entry. The index is split into the rim's integer index plus floor(t
 // * per_sigma), so its fraction keeps the precision of t.
 template <class A>
-inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& t) {
+inline Floats<A> table_lerp(const RiskGeometry& g, const Floats<A>& t) {
   using F = Floats<A>;
   using I = xsimd::batch<std::int32_t, A>;
   const F end(static_cast<float>(g.table_size - 1 - g.table_rim));
   const F q = t * F(g.table_inv_step);
-  if (!xsimd::any(q < end)) return xsimd::select(xsimd::isnan(t), t, F(0.0f));
   // q is clamped into [first entry, end]: below, j = 0 with f = 0 gives the
   // first entry; at or beyond the end, j = the last but one with f = 1
   // gives last + (0 - last) = +0 exactly, as the table's tail. A NaN lane
@@ -58,9 +73,20 @@ inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& t) {
   const F fl = xsimd::min(xsimd::floor(qc), end - F(1.0f));
   const I j = xsimd::batch_cast<std::int32_t>(fl) + I(g.table_rim);
   const F f = qc - fl;
-  const F p0 = gather_table<A>(g.table, j);
-  const F p1 = gather_table<A>(g.table + 1, j);
+  F p0, p1;
+  gather_pair<A>(g.table, j, &p0, &p1);
   return xsimd::select(xsimd::isnan(t), t, xsimd::fma(f, p1 - p0, p0));
+}
+
+// table_lerp, with no lookup at all when every lane is beyond the table.
+template <class A>
+inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& t) {
+  using F = Floats<A>;
+  const F end(static_cast<float>(g.table_size - 1 - g.table_rim));
+  if (!xsimd::any(t * F(g.table_inv_step) < end)) {
+    return xsimd::select(xsimd::isnan(t), t, F(0.0f));
+  }
+  return table_lerp<A>(g, t);
 }
 
 template <class A, class Io>
@@ -151,16 +177,23 @@ struct MixtureCircles {
   alignas(64) float y[RiskGeometry::kMaxCircles][kCullMaxHyps];
 };
 
-// risk_batch for lanes already culled to the mixture's reach: every
-// component is evaluated (one far from all these lanes adds exactly 0, as
-// its test in risk_batch would have skipped it), from the precomputed
-// centres.
-template <class A, class Io>
+// risk_batch for one packed batch of lanes already culled to the mixture's
+// reach (aligned, full): every component is evaluated (one far from all
+// these lanes adds exactly 0, as its test in risk_batch would have skipped
+// it), from the precomputed centres. In two passes over chunks of
+// components, the rim offsets first and then the table lookups: the
+// lookup's chain (floor, convert, gather) is long, and short independent
+// iterations let the core overlap many of them. Same operations, same
+// order of the sum as risk_batch.
+inline constexpr int kRimChunk = 32;
+
+template <class A>
 inline void near_batch(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
                        const float* es, const MixtureCircles& mc, const float* w, int hyps,
-                       float* p, float* survival, const Io& io) {
+                       float* p, float* survival) {
   using F = Floats<A>;
-  const F x = io.load(ex), y = io.load(ey), c = io.load(ec), s = io.load(es);
+  const F x = F::load_aligned(ex), y = F::load_aligned(ey);
+  const F c = F::load_aligned(ec), s = F::load_aligned(es);
   F cx[RiskGeometry::kMaxCircles], cy[RiskGeometry::kMaxCircles];
   for (int e = 0; e < g.ego_circles; ++e) {
     cx[e] = x + F(g.ego_offsets[e]) * c;
@@ -169,21 +202,26 @@ inline void near_batch(const RiskGeometry& g, const float* ex, const float* ey, 
   const F inv_sigma(static_cast<float>(1.0 / g.sigma));
   const F r_pair(g.ego_radius + g.agent_radius);
   F acc(0.0f);
-  for (int h = 0; h < hyps; ++h) {
-    F d2_min(INFINITY);
-    for (int a = 0; a < g.agent_circles; ++a) {
-      const F mx(mc.x[a][h]), my(mc.y[a][h]);
-      for (int e = 0; e < g.ego_circles; ++e) {
-        const F dx = mx - cx[e], dy = my - cy[e];
-        d2_min = xsimd::min(dx * dx + dy * dy, d2_min);
+  F t[kRimChunk];
+  for (int h0 = 0; h0 < hyps; h0 += kRimChunk) {
+    const int len = hyps - h0 < kRimChunk ? hyps - h0 : kRimChunk;
+    for (int k = 0; k < len; ++k) {
+      const int h = h0 + k;
+      F d2_min(INFINITY);
+      for (int a = 0; a < g.agent_circles; ++a) {
+        const F mx(mc.x[a][h]), my(mc.y[a][h]);
+        for (int e = 0; e < g.ego_circles; ++e) {
+          const F dx = mx - cx[e], dy = my - cy[e];
+          d2_min = xsimd::min(dx * dx + dy * dy, d2_min);
+        }
       }
+      t[k] = (xsimd::sqrt(d2_min) - r_pair) * inv_sigma;
     }
-    const F t = (xsimd::sqrt(d2_min) - r_pair) * inv_sigma;
-    acc = xsimd::fma(F(w[h]), table_batch<A>(g, t), acc);
+    for (int k = 0; k < len; ++k) acc = xsimd::fma(F(w[h0 + k]), table_lerp<A>(g, t[k]), acc);
   }
   acc = xsimd::min(acc, F(1.0f));
-  io.store(p, acc);
-  io.store(survival, io.load(survival) * (F(1.0f) - acc));
+  acc.store_aligned(p);
+  (F::load_aligned(survival) * (F(1.0f) - acc)).store_aligned(survival);
 }
 
 struct CullBox {
@@ -197,31 +235,42 @@ template <class A>
 inline bool mixture_box(const RiskGeometry& g, const float* ax, const float* ay, const float* ac,
                         const float* as, const float* w, int hyps, CullBox* box,
                         MixtureCircles* mc) {
-  float x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-  for (int h = 0; h < hyps; ++h) {
-    if (!std::isfinite(w[h])) return false;
+  using F = Floats<A>;
+  constexpr int kW = kLanes<A>;
+  F nx(INFINITY), xx(-INFINITY), ny(INFINITY), xy(-INFINITY);
+  auto finite = xsimd::isfinite(F(0.0f));
+  for (int h = 0; h < hyps; h += kW) {
+    // A tail repeats the last component: the box and the test are unchanged
+    // (the circle arrays hold kCullMaxHyps, a multiple of the lanes).
+    const int rem = hyps - h < kW ? hyps - h : kW;
+    const TailIo<A> tail{rem};
+    const bool full = rem == kW;
+    const F x = full ? F::load_unaligned(ax + h) : tail.load(ax + h);
+    const F y = full ? F::load_unaligned(ay + h) : tail.load(ay + h);
+    const F c = full ? F::load_unaligned(ac + h) : tail.load(ac + h);
+    const F s = full ? F::load_unaligned(as + h) : tail.load(as + h);
+    finite = finite && xsimd::isfinite(full ? F::load_unaligned(w + h) : tail.load(w + h));
     for (int a = 0; a < g.agent_circles; ++a) {
-      const float mx = ax[h] + g.agent_offsets[a] * ac[h];
-      const float my = ay[h] + g.agent_offsets[a] * as[h];
-      if (!std::isfinite(mx) || !std::isfinite(my)) return false;
-      mc->x[a][h] = mx;
-      mc->y[a][h] = my;
-      x0 = mx < x0 ? mx : x0;
-      x1 = mx > x1 ? mx : x1;
-      y0 = my < y0 ? my : y0;
-      y1 = my > y1 ? my : y1;
+      const F mx = x + F(g.agent_offsets[a]) * c, my = y + F(g.agent_offsets[a]) * s;
+      mx.store_aligned(&mc->x[a][h]);
+      my.store_aligned(&mc->y[a][h]);
+      finite = finite && xsimd::isfinite(mx) && xsimd::isfinite(my);
+      nx = xsimd::min(nx, mx);
+      xx = xsimd::max(xx, mx);
+      ny = xsimd::min(ny, my);
+      xy = xsimd::max(xy, my);
     }
   }
-  *box = {x0, x1, y0, y1};
+  if (!xsimd::all(finite)) return false;
+  *box = {reduce_min<A>(nx, INFINITY), reduce_max<A>(xx, -INFINITY), reduce_min<A>(ny, INFINITY),
+          reduce_max<A>(xy, -INFINITY)};
   return true;
 }
 
 // The lanes of a mask as bits (lane l: bit l).
 template <class A>
 inline unsigned lane_bits(const xsimd::batch_bool<float, A>& m) {
-  if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
-    return static_cast<unsigned>(static_cast<__mmask16>(m));
-  } else if constexpr (std::is_base_of_v<xsimd::avx, A>) {
+  if constexpr (std::is_base_of_v<xsimd::avx, A> && !std::is_base_of_v<xsimd::avx512f, A>) {
     return static_cast<unsigned>(_mm256_movemask_ps(m));
   } else if constexpr (std::is_base_of_v<xsimd::sse2, A>) {
     return static_cast<unsigned>(_mm_movemask_ps(m));
@@ -259,8 +308,7 @@ inline unsigned near_lanes(const RiskGeometry& g, const CullBox& box, float reac
 }
 
 // One block of at most kCullBlock lanes: the near ones are packed, evaluated
-// by risk_batch (which also skips the components far from each packed
-// batch), and written back; the others get p = 0.
+// by near_batch, and written back; the others get p = 0.
 template <class A>
 void culled_block(const RiskGeometry& g, const CullBox& box, float reach2, const float* ex,
                   const float* ey, const float* ec, const float* es, int n,
@@ -292,12 +340,18 @@ void culled_block(const RiskGeometry& g, const CullBox& box, float reach2, const
     ps[j] = es[idx[j]];
     pv[j] = survival[idx[j]];
   }
-  int j = 0;
-  for (; j + kW <= m; j += kW) {
-    near_batch<A>(g, px + j, py + j, pc + j, ps + j, mc, w, hyps, pp + j, pv + j, FullIo<A>{});
+  // Padded to whole batches with copies of the last lane (kCullBlock is a
+  // multiple of the lanes); the copies are evaluated and not written back.
+  const int padded = m == 0 ? 0 : (m + kW - 1) / kW * kW;
+  for (int j = m; j < padded; ++j) {
+    px[j] = px[m - 1];
+    py[j] = py[m - 1];
+    pc[j] = pc[m - 1];
+    ps[j] = ps[m - 1];
+    pv[j] = pv[m - 1];
   }
-  if (j < m) {
-    near_batch<A>(g, px + j, py + j, pc + j, ps + j, mc, w, hyps, pp + j, pv + j, TailIo<A>{m - j});
+  for (int j = 0; j < padded; j += kW) {
+    near_batch<A>(g, px + j, py + j, pc + j, ps + j, mc, w, hyps, pp + j, pv + j);
   }
   for (int k = 0; k < m; ++k) {
     p[idx[k]] = pp[k];
