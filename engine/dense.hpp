@@ -47,7 +47,11 @@ struct AttentionArgs {
   const float* edges = nullptr;           // [n, max_sources, edge_hidden]
   const float* ke_wt = nullptr;  // [heads, edge_hidden, head_dim]: Wke_h transposed per head
   const float* ve_w = nullptr;   // [d, edge_hidden] (Linear(eh->d).weight)
-  float* agg = nullptr;          // [n, d], ld_agg
+  // With head_dim = edge_hidden = 16: both per-head products' weights as
+  // [heads][16 in][16 out] (transposed once at setup), else null.
+  const float* ke_t16 = nullptr;  // [h][k][c] = ke_wt[h][c][k]
+  const float* ve_t16 = nullptr;  // [h][k][c] = ve_w[h * 16 + c][k]
+  float* agg = nullptr;           // [n, d], ld_agg
   int ld_agg = 0;
   float* qe = nullptr;       // [n, heads * edge_hidden] scratch
   float* ebar = nullptr;     // [n, heads * edge_hidden] scratch

@@ -309,17 +309,14 @@ void attention_rows(const AttentionArgs& a) {
   }
 }
 
+// y[i, 0:16] (=|+=) x[i, 0:16] W for W [16 in][16 out] row-major (the
+// weights transposed at setup): the per-head 16 x 16 products of the
+// attention. Eigen's general product spends more on packing than on these.
 #if defined(__AVX512F__)
-// y[i, 0:16] (=|+=) x[i, 0:16] w^T for w [16 out, 16 in] row-major: the
-// per-head 16 x 16 products of the attention, with w^T held in registers
-// (Eigen's general product spends more on packing than on these).
 template <bool kAdd>
-void product16(const float* x, int ld_x, int n, const float* w, float* y, int ld_y) {
-  alignas(64) float wt[16][16];
-  for (int k = 0; k < 16; ++k)
-    for (int c = 0; c < 16; ++c) wt[k][c] = w[c * 16 + k];
+void product16(const float* x, int ld_x, int n, const float* wt, float* y, int ld_y) {
   __m512 r[16];
-  for (int k = 0; k < 16; ++k) r[k] = _mm512_load_ps(wt[k]);
+  for (int k = 0; k < 16; ++k) r[k] = _mm512_loadu_ps(wt + k * 16);  // W in registers
   for (int i = 0; i < n; ++i) {
     const float* xi = x + static_cast<long>(i) * ld_x;
     float* yi = y + static_cast<long>(i) * ld_y;
@@ -335,20 +332,58 @@ void product16(const float* x, int ld_x, int n, const float* w, float* y, int ld
     _mm512_storeu_ps(yi, acc);
   }
 }
+#elif defined(__AVX2__) && defined(__FMA__)
+// W does not fit in sixteen 256-bit registers: four rows at a time share
+// each loaded row of W (two loads, four broadcasts, eight FMAs per k).
+template <bool kAdd, int R>
+inline void product16_rows(const float* x, int ld_x, const float* wt, float* y, int ld_y) {
+  __m256 lo[R], hi[R];
+  for (int r = 0; r < R; ++r) lo[r] = hi[r] = _mm256_setzero_ps();
+  for (int k = 0; k < 16; ++k) {
+    const __m256 w0 = _mm256_loadu_ps(wt + k * 16), w1 = _mm256_loadu_ps(wt + k * 16 + 8);
+    for (int r = 0; r < R; ++r) {
+      const __m256 xk = _mm256_broadcast_ss(x + static_cast<long>(r) * ld_x + k);
+      lo[r] = _mm256_fmadd_ps(xk, w0, lo[r]);
+      hi[r] = _mm256_fmadd_ps(xk, w1, hi[r]);
+    }
+  }
+  for (int r = 0; r < R; ++r) {
+    float* yr = y + static_cast<long>(r) * ld_y;
+    if constexpr (kAdd) {
+      lo[r] = _mm256_add_ps(lo[r], _mm256_loadu_ps(yr));
+      hi[r] = _mm256_add_ps(hi[r], _mm256_loadu_ps(yr + 8));
+    }
+    _mm256_storeu_ps(yr, lo[r]);
+    _mm256_storeu_ps(yr + 8, hi[r]);
+  }
+}
+
+template <bool kAdd>
+void product16(const float* x, int ld_x, int n, const float* wt, float* y, int ld_y) {
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    product16_rows<kAdd, 4>(x + static_cast<long>(i) * ld_x, ld_x, wt,
+                            y + static_cast<long>(i) * ld_y, ld_y);
+  }
+  for (; i < n; ++i) {
+    product16_rows<kAdd, 1>(x + static_cast<long>(i) * ld_x, ld_x, wt,
+                            y + static_cast<long>(i) * ld_y, ld_y);
+  }
+}
 #endif
 
 void attention_impl(const AttentionArgs& a) {
   const int H = a.heads, dh = a.head_dim, eh = a.edge_hidden, he = H * eh;
-#if defined(__AVX512F__)
-  if (dh == 16 && eh == 16) {
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
+  if (dh == 16 && eh == 16 && a.ke_t16 != nullptr && a.ve_t16 != nullptr) {
     for (int h = 0; h < H; ++h) {
-      product16<false>(a.q + h * 16, a.ld_q, a.n, a.ke_wt + static_cast<long>(h) * 256,
+      product16<false>(a.q + h * 16, a.ld_q, a.n, a.ke_t16 + static_cast<long>(h) * 256,
                        a.qe + h * 16, he);
     }
     attention_rows<16, 16>(a);
     for (int h = 0; h < H; ++h) {
-      product16<true>(a.ebar + h * 16, he, a.n, a.ve_w + static_cast<long>(h) * 256, a.agg + h * 16,
-                      a.ld_agg);
+      product16<true>(a.ebar + h * 16, he, a.n, a.ve_t16 + static_cast<long>(h) * 256,
+                      a.agg + h * 16, a.ld_agg);
     }
     return;
   }

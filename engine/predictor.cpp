@@ -143,6 +143,22 @@ Status Predictor::init(const Model& model, std::string_view isa, bool bf16) {
           b.ke_wt[(static_cast<std::size_t>(h) * eh + c) * dh + rr] = src.ke_w[r * eh + c];
         }
       }
+      if (dh == 16 && eh == 16) {
+        // The attention's per-head 16 x 16 products read their weights as
+        // [in][out] rows (dense_impl.hpp, product16).
+        const int heads = a.heads;
+        resize(b.ke_t16, static_cast<std::size_t>(heads) * 256);
+        resize(b.ve_t16, static_cast<std::size_t>(heads) * 256);
+        for (int h = 0; h < heads; ++h) {
+          for (int k = 0; k < 16; ++k) {
+            for (int c = 0; c < 16; ++c) {
+              const std::size_t at = static_cast<std::size_t>(h) * 256 + k * 16 + c;
+              b.ke_t16[at] = b.ke_wt[static_cast<std::size_t>(h) * 256 + c * 16 + k];
+              b.ve_t16[at] = src.ve_w[(static_cast<std::size_t>(h) * 16 + c) * 16 + k];
+            }
+          }
+        }
+      }
     }
   }
   // bf16 copies of the products' weights (inputs of 16 or more; the 3- and
@@ -323,6 +339,8 @@ void Predictor::attention_block(const Block& b, int layer, int kind, int slot, c
   at.ld_q = P;
   at.ke_wt = b.ke_wt.data();
   at.ve_w = w.ve_w;
+  at.ke_t16 = b.ke_t16.size() > 0 ? b.ke_t16.data() : nullptr;
+  at.ve_t16 = b.ve_t16.size() > 0 ? b.ve_t16.data() : nullptr;
   at.qe = ws->qe.data();
   at.ebar = ws->ebar.data();
   at.agg = agg;

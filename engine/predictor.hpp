@@ -116,6 +116,7 @@ class Predictor {
     Buffer<float> wga;                           // [d, d] gate weights acting on agg
     Packed wcat_bf, wga_bf, out_bf, k_bf, v_bf;  // k_bf, v_bf: map block (encode_map)
     Buffer<float> ke_wt;                         // [heads, eh, dh]: Wke per head, transposed
+    Buffer<float> ke_t16, ve_t16;                // AttentionArgs::ke_t16 / ve_t16 (16-wide heads)
     const BlockWeights* w = nullptr;
     int proj = 0;  // 4d (temporal, agent) or 2d (map)
   };

@@ -99,57 +99,74 @@ TEST_P(Dense, AttentionMatchesDirectFormula) {
     for (int r = 0; r < d; ++r) {
       for (int c = 0; c < eh; ++c) ke_wt[((r / dh) * eh + c) * dh + r % dh] = wke[r * eh + c];
     }
-    std::vector<float> agg(n * d, 99.0f), qe(n * H * eh), eb(n * H * eh),
-        scratch(attention_scratch_floats(H, maxs));
-    AttentionArgs a;
-    a.n = n;
-    a.heads = H;
-    a.head_dim = dh;
-    a.edge_hidden = eh;
-    a.max_sources = maxs;
-    a.q = q.data();
-    a.ld_q = d;
-    a.keys = keys.data();
-    a.values = vals.data();
-    a.ld_kv = ld_kv;
-    a.sources = src.data();
-    a.counts = cnt.data();
-    a.edges = e.data();
-    a.ke_wt = ke_wt.data();
-    a.ve_w = wve.data();
-    a.agg = agg.data();
-    a.ld_agg = d;
-    a.qe = qe.data();
-    a.ebar = eb.data();
-    a.scratch = scratch.data();
-    k.attention(a);
-    for (int i = 0; i < n; ++i) {
-      std::vector<double> ref(d, 0.0);
-      for (int h = 0; h < H; ++h) {
-        std::vector<double> s(cnt[i]);
-        std::vector<std::vector<double>> v(cnt[i], std::vector<double>(dh));
-        for (int j = 0; j < cnt[i]; ++j) {
-          const int sj = src[i * maxs + j];
-          const float* ej = &e[(i * maxs + j) * eh];
-          double dotp = 0;
-          for (int r = h * dh; r < (h + 1) * dh; ++r) {
-            double kr = keys[sj * ld_kv + r], vr = vals[sj * ld_kv + r];
-            for (int c = 0; c < eh; ++c)
-              kr += wke[r * eh + c] * ej[c], vr += wve[r * eh + c] * ej[c];
-            dotp += q[i * d + r] * kr;
-            v[j][r - h * dh] = vr;
+    // The 16-wide heads also with the weights transposed at setup (the
+    // register products of the SIMD kernels), as the predictor passes them.
+    std::vector<float> ke_t16(H * 256), ve_t16(H * 256);
+    if (dh == 16 && eh == 16) {
+      for (int h = 0; h < H; ++h)
+        for (int kk = 0; kk < 16; ++kk)
+          for (int c = 0; c < 16; ++c) {
+            ke_t16[h * 256 + kk * 16 + c] = ke_wt[h * 256 + c * 16 + kk];
+            ve_t16[h * 256 + kk * 16 + c] = wve[(h * 16 + c) * 16 + kk];
           }
-          s[j] = dotp / std::sqrt(static_cast<double>(dh));
+    }
+    for (const bool t16 : {false, true}) {
+      if (t16 && !(dh == 16 && eh == 16)) continue;
+      SCOPED_TRACE(t16 ? "transposed 16-wide head weights" : "general head weights");
+      std::vector<float> agg(n * d, 99.0f), qe(n * H * eh), eb(n * H * eh),
+          scratch(attention_scratch_floats(H, maxs));
+      AttentionArgs a;
+      a.n = n;
+      a.heads = H;
+      a.head_dim = dh;
+      a.edge_hidden = eh;
+      a.max_sources = maxs;
+      a.q = q.data();
+      a.ld_q = d;
+      a.keys = keys.data();
+      a.values = vals.data();
+      a.ld_kv = ld_kv;
+      a.sources = src.data();
+      a.counts = cnt.data();
+      a.edges = e.data();
+      a.ke_wt = ke_wt.data();
+      a.ve_w = wve.data();
+      a.ke_t16 = t16 ? ke_t16.data() : nullptr;
+      a.ve_t16 = t16 ? ve_t16.data() : nullptr;
+      a.agg = agg.data();
+      a.ld_agg = d;
+      a.qe = qe.data();
+      a.ebar = eb.data();
+      a.scratch = scratch.data();
+      k.attention(a);
+      for (int i = 0; i < n; ++i) {
+        std::vector<double> ref(d, 0.0);
+        for (int h = 0; h < H; ++h) {
+          std::vector<double> s(cnt[i]);
+          std::vector<std::vector<double>> v(cnt[i], std::vector<double>(dh));
+          for (int j = 0; j < cnt[i]; ++j) {
+            const int sj = src[i * maxs + j];
+            const float* ej = &e[(i * maxs + j) * eh];
+            double dotp = 0;
+            for (int r = h * dh; r < (h + 1) * dh; ++r) {
+              double kr = keys[sj * ld_kv + r], vr = vals[sj * ld_kv + r];
+              for (int c = 0; c < eh; ++c)
+                kr += wke[r * eh + c] * ej[c], vr += wve[r * eh + c] * ej[c];
+              dotp += q[i * d + r] * kr;
+              v[j][r - h * dh] = vr;
+            }
+            s[j] = dotp / std::sqrt(static_cast<double>(dh));
+          }
+          if (cnt[i] == 0) continue;
+          const double mx = *std::max_element(s.begin(), s.end());
+          double z = 0;
+          for (double& x : s) z += (x = std::exp(x - mx));
+          for (int j = 0; j < cnt[i]; ++j) {
+            for (int r = 0; r < dh; ++r) ref[h * dh + r] += s[j] / z * v[j][r];
+          }
         }
-        if (cnt[i] == 0) continue;
-        const double mx = *std::max_element(s.begin(), s.end());
-        double z = 0;
-        for (double& x : s) z += (x = std::exp(x - mx));
-        for (int j = 0; j < cnt[i]; ++j) {
-          for (int r = 0; r < dh; ++r) ref[h * dh + r] += s[j] / z * v[j][r];
-        }
+        for (int r = 0; r < d; ++r) ASSERT_NEAR(agg[i * d + r], ref[r], 2e-5) << "row " << i;
       }
-      for (int r = 0; r < d; ++r) ASSERT_NEAR(agg[i * d + r], ref[r], 2e-5) << "row " << i;
     }
   }
 }
