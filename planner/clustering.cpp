@@ -10,6 +10,8 @@ void KMeans::setup(int samples, int dims, int clusters) {
   dims_ = dims;
   capacity_ = clusters;
   features_.assign(static_cast<std::size_t>(samples) * dims, 0.0f);
+  by_dim_.assign(static_cast<std::size_t>(samples) * dims, 0.0f);
+  dist_.assign(samples, 0.0f);
   centres_.assign(static_cast<std::size_t>(clusters) * dims, 0.0f);
   sums_.assign(static_cast<std::size_t>(clusters) * dims, 0.0f);
   min_d2_.assign(samples, 0.0f);
@@ -21,15 +23,19 @@ void KMeans::setup(int samples, int dims, int clusters) {
   fill_.assign(clusters, 0);
 }
 
-float KMeans::distance2(int i, int c) const {
-  const float* f = &features_[static_cast<std::size_t>(i) * dims_];
+void KMeans::distances_to(int c) {
   const float* z = &centres_[static_cast<std::size_t>(c) * dims_];
-  float d2 = 0.0f;
+  float* out = dist_.data();
+  const int n = samples_;
+  std::fill(out, out + n, 0.0f);
   for (int d = 0; d < dims_; ++d) {
-    const float e = f[d] - z[d];
-    d2 += e * e;
+    const float zd = z[d];
+    const float* f = &by_dim_[static_cast<std::size_t>(d) * n];
+    for (int i = 0; i < n; ++i) {
+      const float e = f[i] - zd;
+      out[i] += e * e;
+    }
   }
-  return d2;
 }
 
 namespace {
@@ -48,9 +54,16 @@ double hashed_uniform(std::uint64_t seed, std::uint64_t index) {
 void KMeans::cluster(int clusters, int iterations, std::uint64_t seed) {
   const int k = std::clamp(clusters, 1, std::min(capacity_, samples_));
   active_ = k;
+  for (int i = 0; i < samples_; ++i) {
+    for (int d = 0; d < dims_; ++d) {
+      by_dim_[static_cast<std::size_t>(d) * samples_ + i] =
+          features_[static_cast<std::size_t>(i) * dims_ + d];
+    }
+  }
   // k-means++ from sample 0.
   std::copy_n(&features_[0], dims_, &centres_[0]);
-  for (int i = 0; i < samples_; ++i) min_d2_[i] = distance2(i, 0);
+  distances_to(0);
+  std::copy_n(dist_.data(), samples_, min_d2_.data());
   for (int c = 1; c < k; ++c) {
     double total = 0.0;
     for (int i = 0; i < samples_; ++i) total += min_d2_[i];
@@ -72,22 +85,25 @@ void KMeans::cluster(int clusters, int iterations, std::uint64_t seed) {
     }
     std::copy_n(&features_[static_cast<std::size_t>(pick) * dims_], dims_,
                 &centres_[static_cast<std::size_t>(c) * dims_]);
-    for (int i = 0; i < samples_; ++i) min_d2_[i] = std::min(min_d2_[i], distance2(i, c));
+    distances_to(c);
+    for (int i = 0; i < samples_; ++i) min_d2_[i] = std::min(min_d2_[i], dist_[i]);
   }
   // Lloyd iterations; the last assignment stands.
   for (int it = 0; it <= iterations; ++it) {
+    // Nearest centre, ties to the lowest index.
+    distances_to(0);
     for (int i = 0; i < samples_; ++i) {
-      int best = 0;
-      float best_d2 = distance2(i, 0);
-      for (int c = 1; c < k; ++c) {
-        const float d2 = distance2(i, c);
-        if (d2 < best_d2) {
-          best_d2 = d2;
-          best = c;
+      assign_[i] = 0;
+      min_d2_[i] = dist_[i];
+    }
+    for (int c = 1; c < k; ++c) {
+      distances_to(c);
+      for (int i = 0; i < samples_; ++i) {
+        if (dist_[i] < min_d2_[i]) {
+          min_d2_[i] = dist_[i];
+          assign_[i] = c;
         }
       }
-      assign_[i] = best;
-      min_d2_[i] = best_d2;
     }
     if (it == iterations) break;
     std::fill(sums_.begin(), sums_.begin() + static_cast<std::size_t>(k) * dims_, 0.0f);

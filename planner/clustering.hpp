@@ -19,6 +19,9 @@
 // already exists.
 //
 // Sizes are fixed at setup; cluster() allocates nothing. Not thread-safe.
+// Serial: at the planner's sizes (1024 samples, 16 dimensions, 8 centres,
+// 4 iterations) the whole clustering takes about 0.1 ms, less than what
+// splitting it over the flow graph would cost.
 #pragma once
 
 #include <cstdint>
@@ -44,11 +47,16 @@ class KMeans {
   int size(int c) const { return offset_[c + 1] - offset_[c]; }
 
  private:
-  float distance2(int i, int c) const;
+  // dist_[i] = squared distance of every sample i to centre c, summed over
+  // the dimensions in order (as a per-sample loop would), with the loop
+  // over samples innermost on the transposed features (vectorised).
+  void distances_to(int c);
 
   int samples_ = 0, dims_ = 0, capacity_ = 0, active_ = 0;
   std::vector<float> features_;  // [samples, dims], sample-major
   std::vector<float> centres_;   // [capacity, dims]
+  std::vector<float> by_dim_;    // [dims, samples]: features_ transposed in cluster()
+  std::vector<float> dist_;      // [samples]
   std::vector<float> min_d2_;    // [samples]
   std::vector<float> sums_;      // [capacity, dims]
   std::vector<int> assign_, counts_, medoid_, order_, offset_, fill_;
