@@ -150,6 +150,7 @@ def test_plan_arrays_and_bad_input_fallback():
     np.testing.assert_allclose(plan.intent_probs.sum(1), 1.0, atol=1e-5)
     assert set(plan.costs) == {"tracking", "speed", "effort", "terminal", "risk", "total"}
     assert plan.times["total_ms"] > 0
+    assert plan.times["predict_work_ms"] > 0 and plan.times["risk_work_ms"] > 0
     bad = aimppi.Scene([np.nan, 0, 0, 5], ROUTE)
     fb = p.plan(bad)
     assert fb.fallback and not fb.usable and fb.status == "invalid_input" and fb.outcome == "fallback"

@@ -95,6 +95,12 @@ TEST(CycleGraph, ThreadCountDoesNotChangeThePlan) {
   EXPECT_GT(t.encode_ms, 0.0);
   EXPECT_GT(t.predict_ms, 0.0);
   EXPECT_GT(t.risk_ms, 0.0);
+  // The work is the tasks' summed durations: within the span times the
+  // threads (a microsecond of rounding per task allowed).
+  EXPECT_GT(t.predict_work_ms, 0.0);
+  EXPECT_GT(t.risk_work_ms, 0.0);
+  EXPECT_LE(t.predict_work_ms, 2.0 * t.predict_ms + 0.1);
+  EXPECT_LE(t.risk_work_ms, 2.0 * t.risk_ms + 0.1);
 }
 
 // The plan's risk is the risk cost (w_soft p + w_hard [p > threshold])
