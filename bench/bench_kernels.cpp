@@ -74,6 +74,50 @@ struct Route {
   }
 };
 
+// The inputs of one mixture_risk call (see the "risk_" benchmarks).
+struct RiskCase {
+  static constexpr int kPoses = 128, kHyps = 16;
+  aimppi::kernels::RiskGeometry g;
+  std::vector<float> table, ex, ey, ec, es, ax, ay, ac, as, w, p, survival;
+  explicit RiskCase(int place) {
+    g.ego_circles = g.agent_circles = 3;
+    const float ego[3] = {0.2f, 1.4f, 2.6f}, agent[3] = {-1.6f, 0.0f, 1.6f};
+    for (int c = 0; c < 3; ++c) {
+      g.ego_offsets[c] = ego[c];
+      g.agent_offsets[c] = agent[c];
+    }
+    g.ego_radius = g.agent_radius = 1.25f;
+    g.sigma = 0.6;
+    const int per_sigma = 512;
+    const double b = (g.ego_radius + g.agent_radius) / g.sigma;
+    table.resize(aimppi::kernels::disk_table_size(b, per_sigma));
+    aimppi::kernels::build_disk_table(b, per_sigma, table.data(), static_cast<int>(table.size()));
+    g.table = table.data();
+    g.table_size = static_cast<int>(table.size());
+    g.table_rim = aimppi::kernels::disk_table_rim(b, per_sigma);
+    g.table_inv_step = static_cast<float>(per_sigma);
+    for (int i = 0; i < kPoses; ++i) {
+      const float u = static_cast<float>((i * 7919) % kPoses) / kPoses;
+      const float h = 0.05f * std::sin(7.0f * u);
+      ex.push_back(40.0f * u);
+      ey.push_back(std::sin(13.0f * u));
+      ec.push_back(std::cos(h));
+      es.push_back(std::sin(h));
+      p.push_back(0.0f);
+      survival.push_back(1.0f);
+    }
+    const float side = place == 0 ? 0.0f : (place == 1 ? 6.0f : 40.0f);
+    for (int h = 0; h < kHyps; ++h) {
+      const float th = 0.1f * std::sin(static_cast<float>(h));
+      ax.push_back(12.0f + 1.5f * h);
+      ay.push_back(side + 0.3f * std::cos(static_cast<float>(h)));
+      ac.push_back(std::cos(th));
+      as.push_back(std::sin(th));
+      w.push_back(1.0f / kHyps);
+    }
+  }
+};
+
 // One block of n samples over kSteps steps, rows layout with stride n.
 struct Workload {
   explicit Workload(int samples)
@@ -255,6 +299,30 @@ void register_variant(const KernelTable* t, const std::shared_ptr<Workload>& w) 
                                    }
                                    state.SetItemsProcessed(state.iterations() * w->n);
                                  });
+  }
+
+  // Collision risk as the risk stage calls it at W-ref: one cluster's 128
+  // ego poses along a lane (x 0-40 m, y within 1 m) against one agent's 16
+  // rollouts, the disk table at 512 entries per sigma (sigma 0.6 m, a car's
+  // three circles each). "near": the agent's components among the poses
+  // (every lane in reach); "mixed": 6 m to the side, a third of the poses
+  // in reach (the cull packs them); "far": 40 m away (every lane culled).
+  for (const int place : {0, 1, 2}) {
+    if (w->n != 1024) break;  // one size: the case is fixed
+    auto rc = std::make_shared<RiskCase>(place);
+    const char* names[3] = {"risk_near/", "risk_mixed/", "risk_far/"};
+    const std::string name = std::string(names[place]) + t->isa;
+    benchmark::RegisterBenchmark(name.c_str(), [t, rc](benchmark::State& st) {
+      for (auto _ : st) {
+        t->mixture_risk(rc->g, rc->ex.data(), rc->ey.data(), rc->ec.data(), rc->es.data(),
+                        RiskCase::kPoses, rc->ax.data(), rc->ay.data(), rc->ac.data(),
+                        rc->as.data(), rc->w.data(), RiskCase::kHyps, rc->p.data(),
+                        rc->survival.data());
+        benchmark::ClobberMemory();
+      }
+      // Lane-component pairs.
+      st.SetItemsProcessed(st.iterations() * RiskCase::kPoses * RiskCase::kHyps);
+    });
   }
 }
 

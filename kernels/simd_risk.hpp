@@ -1,9 +1,11 @@
 // SIMD mixture_risk, lanes over ego poses (the samples of one cluster at one
-// step). Each mixture component is broadcast; a component far from every
-// lane (beyond the disk kernel's window) costs only the distance test, and
-// with the disk table one beyond the table's reach from the box around the
-// batch's ego circles is skipped (it would add exactly 0). The probability
-// is evaluated from the rim offset t = (d - R) / sigma (kernels.hpp).
+// step). Each mixture component is broadcast. With the disk table, lanes
+// beyond the table's reach of the whole mixture are culled first (they get
+// exactly 0) and the rest are evaluated packed (simd_mixture_risk); without
+// it, or with a non-finite component, every lane goes through risk_batch
+// (which, with the table, still skips the components beyond a batch's
+// reach). The probability is evaluated from the rim offset
+// t = (d - R) / sigma (kernels.hpp).
 #pragma once
 
 #include <cmath>
