@@ -51,10 +51,13 @@ void InteractionStage::Impl::gather_ego(const SampleView& v, int unit, int k, Sc
   const std::size_t row = static_cast<std::size_t>(k) * v.stride;
   for (int j = b; j < e; ++j) {
     const int i = order[j];
+    // One heading read, so that the compiler forms both from one sincosf
+    // (glibc's, bit for bit the cosf and sinf results).
+    const float h = v.heading[row + i];
     s.ex[j - b] = v.x[row + i];
     s.ey[j - b] = v.y[row + i];
-    s.ec[j - b] = std::cos(v.heading[row + i]);
-    s.es[j - b] = std::sin(v.heading[row + i]);
+    s.ec[j - b] = std::cos(h);
+    s.es[j - b] = std::sin(h);
   }
 }
 
@@ -65,10 +68,11 @@ void InteractionStage::Impl::mixture_at(int g, int a, int k, const Scratch& s, S
   const float* w =
       &s.weights[(static_cast<std::size_t>(a) * tokens + (k - 1) / kStepsPerToken) * rollouts];
   for (int b = 0; b < rollouts; ++b) {
+    const float h = out.heading[at + b];  // one sincosf, as in gather_ego
     m.mx[b] = out.x[at + b];
     m.my[b] = out.y[at + b];
-    m.mc[b] = std::cos(out.heading[at + b]);
-    m.ms[b] = std::sin(out.heading[at + b]);
+    m.mc[b] = std::cos(h);
+    m.ms[b] = std::sin(h);
     m.mw[b] = w[b];
   }
 }
