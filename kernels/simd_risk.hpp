@@ -91,6 +91,25 @@ inline Floats<A> table_batch(const RiskGeometry& g, const Floats<A>& t) {
   return table_lerp<A>(g, t);
 }
 
+// The ego's circle centres in each lane (m): fixed over a mixture's
+// components, so formed once per batch.
+template <class A>
+struct EgoCircles {
+  Floats<A> x[RiskGeometry::kMaxCircles], y[RiskGeometry::kMaxCircles];
+};
+
+template <class A>
+inline EgoCircles<A> ego_circles(const RiskGeometry& g, const Floats<A>& x, const Floats<A>& y,
+                                 const Floats<A>& c, const Floats<A>& s) {
+  using F = Floats<A>;
+  EgoCircles<A> ec;
+  for (int e = 0; e < g.ego_circles; ++e) {
+    ec.x[e] = x + F(g.ego_offsets[e]) * c;
+    ec.y[e] = y + F(g.ego_offsets[e]) * s;
+  }
+  return ec;
+}
+
 template <class A, class Io>
 inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, const float* ec,
                        const float* es, const float* ax, const float* ay, const float* ac,
@@ -98,12 +117,9 @@ inline void risk_batch(const RiskGeometry& g, const float* ex, const float* ey, 
                        const Io& io) {
   using F = Floats<A>;
   const F x = io.load(ex), y = io.load(ey), c = io.load(ec), s = io.load(es);
-  // Ego circle centres are fixed over the components.
-  F cx[RiskGeometry::kMaxCircles], cy[RiskGeometry::kMaxCircles];
-  for (int e = 0; e < g.ego_circles; ++e) {
-    cx[e] = x + F(g.ego_offsets[e]) * c;
-    cy[e] = y + F(g.ego_offsets[e]) * s;
-  }
+  const EgoCircles<A> circles = ego_circles<A>(g, x, y, c, s);
+  const F* cx = circles.x;
+  const F* cy = circles.y;
   const F inv_sigma(static_cast<float>(1.0 / g.sigma));
   const F r_pair(g.ego_radius + g.agent_radius);
   // With the table, a component whose agent circles are all beyond the
@@ -194,13 +210,10 @@ inline void near_batch(const RiskGeometry& g, const float* ex, const float* ey, 
                        const float* es, const MixtureCircles& mc, const float* w, int hyps,
                        float* p, float* survival) {
   using F = Floats<A>;
-  const F x = F::load_aligned(ex), y = F::load_aligned(ey);
-  const F c = F::load_aligned(ec), s = F::load_aligned(es);
-  F cx[RiskGeometry::kMaxCircles], cy[RiskGeometry::kMaxCircles];
-  for (int e = 0; e < g.ego_circles; ++e) {
-    cx[e] = x + F(g.ego_offsets[e]) * c;
-    cy[e] = y + F(g.ego_offsets[e]) * s;
-  }
+  const EgoCircles<A> circles = ego_circles<A>(g, F::load_aligned(ex), F::load_aligned(ey),
+                                               F::load_aligned(ec), F::load_aligned(es));
+  const F* cx = circles.x;
+  const F* cy = circles.y;
   const F inv_sigma(static_cast<float>(1.0 / g.sigma));
   const F r_pair(g.ego_radius + g.agent_radius);
   F acc(0.0f);
@@ -293,13 +306,13 @@ inline unsigned near_lanes(const RiskGeometry& g, const CullBox& box, float reac
                            const float* ey, const float* ec, const float* es, const Io& io) {
   using F = Floats<A>;
   const F x = io.load(ex), y = io.load(ey), c = io.load(ec), s = io.load(es);
+  const EgoCircles<A> circles = ego_circles<A>(g, x, y, c, s);
   F lx(INFINITY), hx(-INFINITY), ly(INFINITY), hy(-INFINITY);
   for (int e = 0; e < g.ego_circles; ++e) {
-    const F cx = x + F(g.ego_offsets[e]) * c, cy = y + F(g.ego_offsets[e]) * s;
-    lx = xsimd::min(lx, cx);
-    hx = xsimd::max(hx, cx);
-    ly = xsimd::min(ly, cy);
-    hy = xsimd::max(hy, cy);
+    lx = xsimd::min(lx, circles.x[e]);
+    hx = xsimd::max(hx, circles.x[e]);
+    ly = xsimd::min(ly, circles.y[e]);
+    hy = xsimd::max(hy, circles.y[e]);
   }
   const F zero(0.0f);
   const F dx = xsimd::max(xsimd::max(F(box.x0) - hx, lx - F(box.x1)), zero);
