@@ -10,7 +10,6 @@ void KMeans::setup(int samples, int dims, int clusters) {
   dims_ = dims;
   capacity_ = clusters;
   features_.assign(static_cast<std::size_t>(samples) * dims, 0.0f);
-  by_dim_.assign(static_cast<std::size_t>(samples) * dims, 0.0f);
   dist_.assign(samples, 0.0f);
   centres_.assign(static_cast<std::size_t>(clusters) * dims, 0.0f);
   sums_.assign(static_cast<std::size_t>(clusters) * dims, 0.0f);
@@ -23,6 +22,13 @@ void KMeans::setup(int samples, int dims, int clusters) {
   fill_.assign(clusters, 0);
 }
 
+void KMeans::copy_sample(int i, int c) {
+  for (int d = 0; d < dims_; ++d) {
+    centres_[static_cast<std::size_t>(c) * dims_ + d] =
+        features_[static_cast<std::size_t>(d) * samples_ + i];
+  }
+}
+
 void KMeans::distances_to(int c) {
   const float* z = &centres_[static_cast<std::size_t>(c) * dims_];
   float* out = dist_.data();
@@ -30,7 +36,7 @@ void KMeans::distances_to(int c) {
   std::fill(out, out + n, 0.0f);
   for (int d = 0; d < dims_; ++d) {
     const float zd = z[d];
-    const float* f = &by_dim_[static_cast<std::size_t>(d) * n];
+    const float* f = &features_[static_cast<std::size_t>(d) * n];
     for (int i = 0; i < n; ++i) {
       const float e = f[i] - zd;
       out[i] += e * e;
@@ -54,14 +60,8 @@ double hashed_uniform(std::uint64_t seed, std::uint64_t index) {
 void KMeans::cluster(int clusters, int iterations, std::uint64_t seed) {
   const int k = std::clamp(clusters, 1, std::min(capacity_, samples_));
   active_ = k;
-  for (int i = 0; i < samples_; ++i) {
-    for (int d = 0; d < dims_; ++d) {
-      by_dim_[static_cast<std::size_t>(d) * samples_ + i] =
-          features_[static_cast<std::size_t>(i) * dims_ + d];
-    }
-  }
   // k-means++ from sample 0.
-  std::copy_n(&features_[0], dims_, &centres_[0]);
+  copy_sample(0, 0);
   distances_to(0);
   std::copy_n(dist_.data(), samples_, min_d2_.data());
   for (int c = 1; c < k; ++c) {
@@ -83,8 +83,7 @@ void KMeans::cluster(int clusters, int iterations, std::uint64_t seed) {
     } else {
       pick = static_cast<int>(hashed_uniform(seed, static_cast<std::uint64_t>(c)) * samples_);
     }
-    std::copy_n(&features_[static_cast<std::size_t>(pick) * dims_], dims_,
-                &centres_[static_cast<std::size_t>(c) * dims_]);
+    copy_sample(pick, c);
     distances_to(c);
     for (int i = 0; i < samples_; ++i) min_d2_[i] = std::min(min_d2_[i], dist_[i]);
   }
@@ -108,12 +107,12 @@ void KMeans::cluster(int clusters, int iterations, std::uint64_t seed) {
     if (it == iterations) break;
     std::fill(sums_.begin(), sums_.begin() + static_cast<std::size_t>(k) * dims_, 0.0f);
     std::fill(counts_.begin(), counts_.begin() + k, 0);
-    for (int i = 0; i < samples_; ++i) {
-      const int c = assign_[i];
-      ++counts_[c];
-      const float* f = &features_[static_cast<std::size_t>(i) * dims_];
-      float* s = &sums_[static_cast<std::size_t>(c) * dims_];
-      for (int d = 0; d < dims_; ++d) s[d] += f[d];
+    for (int i = 0; i < samples_; ++i) ++counts_[assign_[i]];
+    // Each centre's sum over its members in sample order, per dimension.
+    for (int d = 0; d < dims_; ++d) {
+      const float* f = &features_[static_cast<std::size_t>(d) * samples_];
+      for (int i = 0; i < samples_; ++i)
+        sums_[static_cast<std::size_t>(assign_[i]) * dims_ + d] += f[i];
     }
     for (int c = 0; c < k; ++c) {
       if (counts_[c] == 0) continue;  // keeps its centre

@@ -33,7 +33,8 @@ class KMeans {
  public:
   void setup(int samples, int dims, int clusters);
 
-  // The feature matrix to fill before cluster(): [samples][dims], row-major.
+  // The feature matrix to fill before cluster(): [dims][samples], one row
+  // per dimension (so that the distances vectorise over the samples).
   float* features() { return features_.data(); }
   void cluster(int clusters, int iterations, std::uint64_t seed);
 
@@ -49,13 +50,13 @@ class KMeans {
  private:
   // dist_[i] = squared distance of every sample i to centre c, summed over
   // the dimensions in order (as a per-sample loop would), with the loop
-  // over samples innermost on the transposed features (vectorised).
+  // over samples innermost (vectorised).
   void distances_to(int c);
+  void copy_sample(int i, int c);  // sample i's features as centre c
 
   int samples_ = 0, dims_ = 0, capacity_ = 0, active_ = 0;
-  std::vector<float> features_;  // [samples, dims], sample-major
+  std::vector<float> features_;  // [dims, samples], dimension-major
   std::vector<float> centres_;   // [capacity, dims]
-  std::vector<float> by_dim_;    // [dims, samples]: features_ transposed in cluster()
   std::vector<float> dist_;      // [samples]
   std::vector<float> min_d2_;    // [samples]
   std::vector<float> sums_;      // [capacity, dims]

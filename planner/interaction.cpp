@@ -169,16 +169,17 @@ Status InteractionStage::cluster(const SampleView& v, int active_clusters) {
     }
   };
   if (clustered) {
-    // Features: box-centre positions at the token boundaries, in metres.
+    // Features: box-centre positions at the token boundaries, in metres,
+    // one row per dimension.
     float* f = m.kmeans.features();
-    const int dims = 2 * m.tokens;
+    const std::size_t n = static_cast<std::size_t>(v.samples);
     for (int t = 0; t < m.tokens; ++t) {
       const std::size_t row = static_cast<std::size_t>((t + 1) * kStepsPerToken) * v.stride;
       const float off = static_cast<float>(m.center_offset);
       for (int i = 0; i < v.samples; ++i) {
         const float h = v.heading[row + i];
-        f[static_cast<std::size_t>(i) * dims + 2 * t] = v.x[row + i] + off * std::cos(h);
-        f[static_cast<std::size_t>(i) * dims + 2 * t + 1] = v.y[row + i] + off * std::sin(h);
+        f[2 * t * n + i] = v.x[row + i] + off * std::cos(h);
+        f[(2 * t + 1) * n + i] = v.y[row + i] + off * std::sin(h);
       }
     }
     m.kmeans.cluster(std::clamp(active_clusters, 1, m.groups), m.opt.prediction.kmeans_iterations,

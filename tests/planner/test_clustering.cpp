@@ -12,11 +12,11 @@
 namespace aimppi::detail {
 namespace {
 
-// Fills KMeans features [n][dims] from f(i, d).
+// Fills KMeans features [dims][n] from f(i, d).
 template <typename F>
 void fill(KMeans& km, int n, int dims, F f) {
   for (int i = 0; i < n; ++i) {
-    for (int d = 0; d < dims; ++d) km.features()[i * dims + d] = f(i, d);
+    for (int d = 0; d < dims; ++d) km.features()[d * n + i] = f(i, d);
   }
 }
 
@@ -102,8 +102,8 @@ TEST(Clustering, MppiTrajectoriesGiveBalancedClusters) {
       x += 0.1 * v * std::cos(h);
       y += 0.1 * v * std::sin(h);
       if (k % 5 == 0) {
-        km.features()[i * 2 * tokens + 2 * (k / 5 - 1)] = static_cast<float>(x);
-        km.features()[i * 2 * tokens + 2 * (k / 5 - 1) + 1] = static_cast<float>(y);
+        km.features()[(2 * (k / 5 - 1)) * n + i] = static_cast<float>(x);
+        km.features()[(2 * (k / 5 - 1) + 1) * n + i] = static_cast<float>(y);
       }
     }
   }
