@@ -88,14 +88,7 @@ struct RiskCase {
     }
     g.ego_radius = g.agent_radius = 1.25f;
     g.sigma = 0.6;
-    const int per_sigma = 512;
-    const double b = (g.ego_radius + g.agent_radius) / g.sigma;
-    table.resize(aimppi::kernels::disk_table_size(b, per_sigma));
-    aimppi::kernels::build_disk_table(b, per_sigma, table.data(), static_cast<int>(table.size()));
-    g.table = table.data();
-    g.table_size = static_cast<int>(table.size());
-    g.table_rim = aimppi::kernels::disk_table_rim(b, per_sigma);
-    g.table_inv_step = static_cast<float>(per_sigma);
+    aimppi::kernels::tabulate_disk(g, 512, table);
     for (int i = 0; i < kPoses; ++i) {
       const float u = static_cast<float>((i * 7919) % kPoses) / kPoses;
       const float h = 0.05f * std::sin(7.0f * u);

@@ -145,6 +145,9 @@ int disk_table_size(double b, int per_sigma);
 // reference. Linear interpolation errs by at most max|P''| / (8 per_sigma^2)
 // (tests/kernels/test_risk.cpp measures it: below 3e-7 at 512 per sigma).
 void build_disk_table(double b, int per_sigma, float* table, int size);
+// Points g at a table of its own b = R / sigma at `per_sigma` entries per
+// sigma, built into `table` (resized here: setup only, not per cycle).
+void tabulate_disk(RiskGeometry& g, int per_sigma, std::vector<float>& table);
 
 struct WeightsSummary {
   float min_cost = 0.0f;    // rho

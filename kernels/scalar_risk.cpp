@@ -33,6 +33,16 @@ void build_disk_table(double b, int per_sigma, float* table, int size) {
   if (size > 0) table[size - 1] = 0.0f;
 }
 
+void tabulate_disk(RiskGeometry& g, int per_sigma, std::vector<float>& table) {
+  const double b = static_cast<double>(g.ego_radius + g.agent_radius) / g.sigma;
+  table.assign(static_cast<std::size_t>(disk_table_size(b, per_sigma)), 0.0f);
+  build_disk_table(b, per_sigma, table.data(), static_cast<int>(table.size()));
+  g.table = table.data();
+  g.table_size = static_cast<int>(table.size());
+  g.table_rim = disk_table_rim(b, per_sigma);
+  g.table_inv_step = static_cast<float>(per_sigma);
+}
+
 }  // namespace aimppi::kernels
 
 namespace aimppi::kernels::detail {

@@ -142,7 +142,7 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
                           o.risk.sigma, r_pair, o.risk.sigma, b, kernels::kDiskMaxB,
                           r_pair / kernels::kDiskMaxB);
   }
-  if (o.risk.tabulated) tabulate_disk(m.geometry, kDiskTablePerSigma, m.disk_table);
+  if (o.risk.tabulated) kernels::tabulate_disk(m.geometry, kDiskTablePerSigma, m.disk_table);
   m.ood_geometry =
       widened_geometry(m.geometry, o.risk.ood_sigma_scale, kDiskTablePerSigma, m.ood_disk_table);
   float far_agent = 0.0f, far_ego = 0.0f;

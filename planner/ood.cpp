@@ -66,21 +66,11 @@ void report_ranges(const RangeCheck& check, const RangeFlags& found, Diagnostics
   d.out_of_distribution = found.reasons != 0;
 }
 
-void tabulate_disk(kernels::RiskGeometry& g, int per_sigma, std::vector<float>& table) {
-  const double b = static_cast<double>(g.ego_radius + g.agent_radius) / g.sigma;
-  table.assign(static_cast<std::size_t>(kernels::disk_table_size(b, per_sigma)), 0.0f);
-  kernels::build_disk_table(b, per_sigma, table.data(), static_cast<int>(table.size()));
-  g.table = table.data();
-  g.table_size = static_cast<int>(table.size());
-  g.table_rim = kernels::disk_table_rim(b, per_sigma);
-  g.table_inv_step = static_cast<float>(per_sigma);
-}
-
 kernels::RiskGeometry widened_geometry(const kernels::RiskGeometry& base, double scale,
                                        int per_sigma, std::vector<float>& table) {
   kernels::RiskGeometry g = base;
   g.sigma = base.sigma * scale;
-  if (base.table != nullptr) tabulate_disk(g, per_sigma, table);
+  if (base.table != nullptr) kernels::tabulate_disk(g, per_sigma, table);
   return g;
 }
 

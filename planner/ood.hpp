@@ -48,11 +48,6 @@ class RangeCheck {
 // ood_reasons, out_of_distribution (any reason).
 void report_ranges(const RangeCheck& check, const RangeFlags& found, Diagnostics& d);
 
-// Points g at a table of its disk probability (b = R / sigma, `per_sigma`
-// entries per sigma; kernels.hpp, build_disk_table) held in `table`, which
-// is resized here (setup only).
-void tabulate_disk(kernels::RiskGeometry& g, int per_sigma, std::vector<float>& table);
-
 // The geometry of an agent outside the ranges: `base` with sigma * scale,
 // and, when `base` is tabulated, its own table in `table` (setup only).
 // A larger sigma only lowers R / sigma, so base's domain check covers it.

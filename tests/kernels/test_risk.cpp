@@ -68,13 +68,7 @@ struct EgoPoses {
 
 // g with the disk table of its own b at `per_sigma` entries per sigma.
 RiskGeometry with_table(RiskGeometry g, int per_sigma, std::vector<float>* table) {
-  const double b = static_cast<double>(g.ego_radius + g.agent_radius) / g.sigma;
-  table->assign(disk_table_size(b, per_sigma), 0.0f);
-  build_disk_table(b, per_sigma, table->data(), static_cast<int>(table->size()));
-  g.table = table->data();
-  g.table_size = static_cast<int>(table->size());
-  g.table_rim = disk_table_rim(b, per_sigma);
-  g.table_inv_step = static_cast<float>(per_sigma);
+  tabulate_disk(g, per_sigma, *table);
   return g;
 }
 
