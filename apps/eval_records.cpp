@@ -96,9 +96,11 @@ std::string check_record(const json& r, std::uint64_t base_seed) {
   for (const char* f : {"fallback_steps", "degraded_steps"}) {
     if (auto e = need(r, "", f, is_count, "an integer >= 0"); !e.empty()) return e;
   }
-  // Optional: records made before the training-range check have none.
-  if (r.contains("ood_steps")) {
-    if (auto e = need(r, "", "ood_steps", is_count, "an integer >= 0"); !e.empty()) return e;
+  // Optional: records made before the training-range check, or before the
+  // recovery samples, have none.
+  for (const char* f : {"ood_steps", "recovery_steps"}) {
+    if (!r.contains(f)) continue;
+    if (auto e = need(r, "", f, is_count, "an integer >= 0"); !e.empty()) return e;
   }
   return {};
 }

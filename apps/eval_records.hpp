@@ -25,8 +25,9 @@ std::string record_key(const std::string& scenario, const std::string& method, s
 // and seed non-negative integers with seed = base_seed + run, coop a number,
 // and either an "error" string or "metrics" with the fields the tables read
 // (numbers, booleans, task_time/gap_after_merge a number or null) plus
-// plan_ms_mean, fallback_steps and degraded_steps (and ood_steps, when
-// present, an integer >= 0: older records have none). Otherwise what is
+// plan_ms_mean, fallback_steps and degraded_steps (and ood_steps and
+// recovery_steps, when present, integers >= 0: older records have none).
+// Otherwise what is
 // wrong, naming the field.
 std::string check_record(const nlohmann::json& r, std::uint64_t base_seed);
 

@@ -159,6 +159,14 @@ nlohmann::json base_settings(const EvalSetup& e) {
       settings["ood"]["stop_fraction"] = base.mppi.ood_stop_fraction;
     }
   }
+  // The recovery samples (MppiOptions::recovery_*), listed unless off, as
+  // in the folders made before they existed.
+  if (base.mppi.recovery_fraction > 0.0) {
+    settings["recovery"] = {{"fraction", base.mppi.recovery_fraction},
+                            {"speed", base.mppi.recovery_speed},
+                            {"heading", base.mppi.recovery_heading},
+                            {"delay", base.mppi.recovery_delay}};
+  }
   // And the risk estimator, listed when not the analytic default.
   if (base.risk.estimator == RiskEstimator::kMonteCarlo) {
     settings["risk"]["estimator"] = "monte_carlo";
@@ -273,6 +281,7 @@ Status add_episode(const Task& t, const EvalSetup& e, const sim::Scenario& scena
   (*rec)["degraded_steps"] = channel_stats(log, "degraded").nonzero;
   (*rec)["over_budget_steps"] = channel_stats(log, "over_budget").nonzero;
   (*rec)["ood_steps"] = channel_stats(log, "out_of_distribution").nonzero;
+  (*rec)["recovery_steps"] = channel_stats(log, "recovery").nonzero;
   const ChannelStats ms = channel_stats(log, "plan_ms");
   (*rec)["plan_ms_mean"] = ms.mean;
   (*rec)["plan_ms_max"] = ms.max;

@@ -36,6 +36,7 @@ void make_fallback_plan(const VehicleParams& vehicle, const FallbackOptions& fal
   plan.diagnostics.chosen = {};
   plan.diagnostics.min_cost = plan.diagnostics.mean_cost = 0.0;
   plan.diagnostics.effective_sample_size = 0.0;
+  plan.diagnostics.recovery_samples = 0;
 }
 
 }  // namespace aimppi::detail

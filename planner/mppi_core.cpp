@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "aimppi/dynamics.hpp"
+#include "planner/recovery.hpp"
 #include "planner/scene_checks.hpp"
 
 namespace aimppi::detail {
@@ -23,6 +24,9 @@ void MppiCore::setup(const PlannerOptions& options, const kernels::KernelTable& 
   nominal_steering_rate_.assign(steps_, 0.0f);
   stop_accel_.assign(steps_, 0.0f);
   stop_first_ = samples_;
+  recovery_accel_.assign(steps_, 0.0f);
+  recovery_steering_rate_.assign(steps_, 0.0f);
+  recovery_first_ = recovery_end_ = samples_;
   const std::size_t ctrl = static_cast<std::size_t>(steps_) * stride_;
   const std::size_t state = static_cast<std::size_t>(steps_ + 1) * stride_;
   accel_.assign(ctrl, 0.0f);
@@ -42,6 +46,7 @@ void MppiCore::reset() {
   std::fill(nominal_steering_rate_.begin(), nominal_steering_rate_.end(), 0.0f);
   prev_accel_ = prev_steering_rate_ = 0.0f;
   cycle_ = 0;
+  stuck_since_ = kNotStuck;
 }
 
 void MppiCore::set_warm_start(const float* accel, const float* steering_rate) {
@@ -86,7 +91,31 @@ Status MppiCore::prepare(const Scene& scene) {
       std::clamp(ego_.steering, -opt_.vehicle.max_steering, opt_.vehicle.max_steering));
   target_speed_ = static_cast<float>(std::min(scene.route.target_speed, opt_.vehicle.max_speed));
   stop_first_ = samples_;
+  draw_recovery_samples(scene.time);
   return Status::ok();
+}
+
+void MppiCore::draw_recovery_samples(double time) {
+  recovery_first_ = recovery_end_ = samples_;
+  const auto& m = opt_.mppi;
+  const int n = static_cast<int>(m.recovery_fraction * samples_);
+  if (n <= 0) return;
+  // The measured state in the cycle's frame, as the samples start from it.
+  EgoState start;
+  start.heading = init_[2];
+  start.speed = init_[3];
+  start.steering = init_[4];
+  const kernels::PathView path = path_.view();
+  if (start.speed > m.recovery_speed || heading_error(path, start) < m.recovery_heading) {
+    stuck_since_ = kNotStuck;
+    return;
+  }
+  // A scene time before the recorded one is a new episode without reset().
+  if (stuck_since_ == kNotStuck || time < stuck_since_) stuck_since_ = time;
+  if (time - stuck_since_ < m.recovery_delay) return;
+  pursuit_controls(path, opt_.vehicle, m.dt, start, target_speed_, steps_, recovery_accel_.data(),
+                   recovery_steering_rate_.data());
+  recovery_first_ = samples_ - n;
 }
 
 void MppiCore::draw_stop_samples() {
@@ -102,6 +131,10 @@ void MppiCore::draw_stop_samples() {
     v = std::max(0.0, v + a * dt);
   }
   stop_first_ = samples_ - n;
+  // The recovery samples, if any, move in front of the stop samples.
+  const int recovery = recovery_end_ - recovery_first_;
+  recovery_end_ = stop_first_;
+  recovery_first_ = std::max(1, stop_first_ - recovery);
 }
 
 SampleView MppiCore::view() const {
@@ -149,7 +182,18 @@ void MppiCore::run_chunk(int c) {
                      static_cast<std::uint32_t>(first), n, a, r, nullptr, nullptr);
     const float na = nominal_accel_[t], nr = nominal_steering_rate_[t];
     const int stop_from = std::clamp(stop_first_ - first, 0, n);
-    for (int i = 0; i < stop_from; ++i) {
+    const int recovery_from = std::clamp(recovery_first_ - first, 0, stop_from);
+    const int recovery_to = std::clamp(recovery_end_ - first, recovery_from, stop_from);
+    for (int i = 0; i < recovery_from; ++i) {
+      a[i] = na + sa * a[i];
+      r[i] = nr + sr * r[i];
+    }
+    const float qa = recovery_accel_[t], qr = recovery_steering_rate_[t];
+    for (int i = recovery_from; i < recovery_to; ++i) {
+      a[i] = qa + sa * a[i];
+      r[i] = qr + sr * r[i];
+    }
+    for (int i = recovery_to; i < stop_from; ++i) {
       a[i] = na + sa * a[i];
       r[i] = nr + sr * r[i];
     }
@@ -239,6 +283,7 @@ void MppiCore::finalize(Plan& plan, const float* risk) {
   d.effective_sample_size = ws.ess;
   d.temperature = temperature_;
   d.chosen = {tr, sp, ef, te, 0.0};  // the risk: InteractionStage::diagnose()
+  d.recovery_samples = recovery_end_ - recovery_first_;
   plan.status = Status::ok();
   plan.fallback = false;
   plan.degraded = false;

@@ -3,10 +3,15 @@
 // (planner/interaction.hpp), which it knows nothing of:
 //
 //   prepare(scene)        serial: validate the scene, build the reference
-//                         path, fix the ego-centred frame (origin()).
+//                         path, fix the ego-centred frame (origin()); when
+//                         the ego has been stopped off its path's heading
+//                         for mppi.recovery_delay, the last
+//                         mppi.recovery_fraction of the samples are drawn
+//                         around a path-following plan (recovery.hpp).
 //   draw_stop_samples()   optional, after prepare(): this cycle, the last
 //                         mppi.ood_stop_fraction of the samples are drawn
-//                         around a stop instead of the warm start.
+//                         around a stop instead of the warm start (and the
+//                         recovery samples, if any, just before them).
 //   run_chunk(c)          parallel over chunks of samples: Philox noise,
 //                         perturb the warm start, clamp, roll out,
 //                         path-tracking cost. view() then reads the samples.
@@ -53,7 +58,8 @@ class MppiCore {
   ChosenPath chosen() const { return {bx_.data(), by_.data(), bh_.data()}; }
   const float* weights() const { return weights_.data(); }
 
-  // Forgets the warm start and the last applied control.
+  // Forgets the warm start, the last applied control and how long the ego
+  // has been stopped.
   void reset();
   std::uint64_t cycle() const { return cycle_; }
 
@@ -80,6 +86,8 @@ class MppiCore {
   }
   kernels::TrackingParams tracking_params() const;
   kernels::WeightsSummary compute_weights();
+  // scene time (s): the gate needs the stop to have lasted mppi.recovery_delay.
+  void draw_recovery_samples(double time);
 
   PlannerOptions opt_;
   const kernels::KernelTable* kernels_ = nullptr;
@@ -92,6 +100,15 @@ class MppiCore {
   // samples [stop_first_, samples_) this cycle, none when stop_first_ = samples_.
   AlignedVector<float> stop_accel_;
   int stop_first_ = 0;
+  // The path-following plan some samples are drawn around when the ego is
+  // stopped off its path's heading (MppiOptions::recovery_*): samples
+  // [recovery_first_, recovery_end_) this cycle, none when they are equal.
+  AlignedVector<float> recovery_accel_, recovery_steering_rate_;
+  int recovery_first_ = 0, recovery_end_ = 0;
+  // Scene time (s) since which the ego has been stopped off its path's
+  // heading without a break, or kNotStuck.
+  static constexpr double kNotStuck = -1e300;
+  double stuck_since_ = kNotStuck;
   float prev_accel_ = 0.0f, prev_steering_rate_ = 0.0f;
   std::uint64_t cycle_ = 0;
   double temperature_ = 1.0;  // beta used by the last update

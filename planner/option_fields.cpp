@@ -209,6 +209,22 @@ std::vector<OptionField> make_table() {
           .in("1")
           .says("samples drawn around a stop when agents are outside the training ranges")
           .cli("ood-stop-fraction"),
+      AIMPPI_FIELD(mppi, recovery_fraction)
+          .range(0, 0.5)
+          .in("1")
+          .says("samples drawn around a path-following plan when stopped off the path's heading"),
+      AIMPPI_FIELD(mppi, recovery_speed)
+          .range(0, 5)
+          .in("m/s")
+          .says("the ego counts as stopped for recovery_fraction at or below this speed"),
+      AIMPPI_FIELD(mppi, recovery_heading)
+          .range(0, 3.1416)
+          .in("rad")
+          .says("heading error to the path from which a stopped ego draws recovery samples"),
+      AIMPPI_FIELD(mppi, recovery_delay)
+          .range(0, 600)
+          .in("s")
+          .says("how long the ego is stopped off the path's heading before recovery samples"),
       AIMPPI_FIELD(mppi, seed).says("Philox key of the sampling noise"),
 
       weight(AIMPPI_FIELD(cost, w_lateral), "1/m^2", "squared distance to the path, per step"),

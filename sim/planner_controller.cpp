@@ -28,7 +28,8 @@ std::vector<std::string> PlannerController::report_channels() const {
                                     "risk_max",
                                     "over_budget",
                                     "ood_agents",
-                                    "out_of_distribution"};
+                                    "out_of_distribution",
+                                    "recovery"};
   if (has_shadow_) {
     names.emplace_back("shadow_p_yield");
     names.emplace_back("shadow_p_proceed");
@@ -125,7 +126,8 @@ Status PlannerController::act(const Observation& obs, Control* control, Controll
                     risk_max,
                     plan.over_budget ? 1.0 : 0.0,
                     static_cast<double>(d.ood_agents),
-                    d.out_of_distribution ? 1.0 : 0.0};
+                    d.out_of_distribution ? 1.0 : 0.0,
+                    d.recovery_samples > 0 ? 1.0 : 0.0};
   if (has_shadow_) {
     // The shadow plans on the same scene; only its beliefs are kept.
     const Plan& sp = shadow_->plan(scene_);

@@ -40,7 +40,22 @@ struct MppiOptions {
   // into fast traffic, where slowing down is the myopic choice -
   // docs/evaluation.md, "Beyond the training ranges").
   double ood_stop_fraction = 0.0;
-  std::uint64_t seed = 0x5eed;  // Philox key; plans depend on it and on the cycle count
+  // When the ego has been (almost) stopped - speed at most recovery_speed -
+  // with its heading at least recovery_heading off the path's at its
+  // projection for recovery_delay of scene time, this fraction of the
+  // samples (the last ones, before the stop samples) is drawn around a
+  // path-following plan (pure pursuit, planner/recovery.hpp) instead of
+  // around the warm start, until it moves or straightens. Stopped at an
+  // angle to the path, the ego is in a local minimum of the tracking cost:
+  // every small move forward first takes it away from the path, so
+  // perturbations of a warm start at rest never find the way back. The
+  // samples' cost (with the risk) still decides; elsewhere the samples are
+  // as without it.
+  double recovery_fraction = 0.125;
+  double recovery_speed = 0.1;     // m/s
+  double recovery_heading = 0.35;  // rad
+  double recovery_delay = 1.0;     // s
+  std::uint64_t seed = 0x5eed;     // Philox key; plans depend on it and on the cycle count
   Status validate() const;
 };
 

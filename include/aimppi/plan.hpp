@@ -76,6 +76,9 @@ struct Diagnostics {
   double temperature = 0.0;            // beta used by the update
   CostBreakdown chosen;                // cost of the returned plan
   StageTimes times;
+  // Samples drawn around the path-following recovery plan this cycle: the
+  // ego was stopped off its path's heading (MppiOptions::recovery_*); 0 else.
+  int recovery_samples = 0;
   // Interaction-aware methods only (sized at setup; `intent_count` valid):
   int clusters = 0;  // clusters predicted this cycle
   // Samples per predicted group (sized prediction.clusters; entries past

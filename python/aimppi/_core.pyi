@@ -53,6 +53,7 @@ class Plan:
     temperature: float
     clusters: int
     ood_agents: int
+    recovery_samples: int  # samples drawn around the recovery plan (mppi.recovery_fraction)
     ood_reasons: int
     out_of_distribution: bool
     counted_flops: float

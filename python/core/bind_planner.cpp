@@ -21,7 +21,7 @@ struct PyPlan {
   py::dict costs, times;
   std::uint64_t cycle = 0;
   double min_cost = 0, mean_cost = 0, effective_sample_size = 0, temperature = 0;
-  int clusters = 0, ood_agents = 0;
+  int clusters = 0, ood_agents = 0, recovery_samples = 0;
   std::uint32_t ood_reasons = 0;
   bool out_of_distribution = false;
   double counted_flops = 0, counted_risk_flops = 0;
@@ -94,6 +94,7 @@ PyPlan to_python(const Plan& plan) {
   p.temperature = d.temperature;
   p.clusters = d.clusters;
   p.ood_agents = d.ood_agents;
+  p.recovery_samples = d.recovery_samples;
   p.ood_reasons = d.ood_reasons;
   p.out_of_distribution = d.out_of_distribution;
   p.counted_flops = d.counted_flops;
@@ -172,6 +173,7 @@ costs {tracking, speed, effort, terminal, risk, total}; times (ms per stage).)")
       .def_readonly("temperature", &PyPlan::temperature)
       .def_readonly("clusters", &PyPlan::clusters)
       .def_readonly("ood_agents", &PyPlan::ood_agents)
+      .def_readonly("recovery_samples", &PyPlan::recovery_samples)
       .def_readonly("ood_reasons", &PyPlan::ood_reasons)
       .def_readonly("out_of_distribution", &PyPlan::out_of_distribution)
       .def_readonly("counted_flops", &PyPlan::counted_flops)

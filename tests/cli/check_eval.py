@@ -60,6 +60,8 @@ class EvalSmoke(unittest.TestCase):
             # model file without ranges), at most one per planning step.
             self.assertIsInstance(r["ood_steps"], int)
             self.assertTrue(0 <= r["ood_steps"] <= round(m["duration"] / 0.1) + 1, r)
+            self.assertIsInstance(r["recovery_steps"], int)
+            self.assertTrue(0 <= r["recovery_steps"] <= round(m["duration"] / 0.1) + 1, r)
             self.assertTrue(os.path.exists(os.path.join(self.out, r["log"])))
         summary = json.load(open(os.path.join(self.out, "summary.json")))
         self.assertTrue(summary["complete"])

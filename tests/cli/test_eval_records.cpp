@@ -49,6 +49,9 @@ TEST(EvalRecords, AGoodRecordPasses) {
   json ood = good_record(4, "x");
   ood["ood_steps"] = 12;
   EXPECT_EQ(check_record(ood, 1000), "");
+  // So is recovery_steps (steps that drew recovery samples).
+  ood["recovery_steps"] = 3;
+  EXPECT_EQ(check_record(ood, 1000), "");
 }
 
 TEST(EvalRecords, EachBadFieldIsNamed) {
@@ -65,6 +68,8 @@ TEST(EvalRecords, EachBadFieldIsNamed) {
       {"fallback_steps", [](json& r) { r["fallback_steps"] = -1; }},
       {"ood_steps", [](json& r) { r["ood_steps"] = -2; }},
       {"ood_steps", [](json& r) { r["ood_steps"] = "none"; }},
+      {"recovery_steps", [](json& r) { r["recovery_steps"] = -1; }},
+      {"recovery_steps", [](json& r) { r["recovery_steps"] = 0.5; }},
       {"seed", [](json& r) { r["seed"] = 1.5; }},
       {"seed", [](json& r) { r["seed"] = 2000; }},  // not base + run
       {"scenario", [](json& r) { r["scenario"] = 7; }},

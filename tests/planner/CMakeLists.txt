@@ -22,3 +22,5 @@ target_compile_definitions(test_planner_ood PRIVATE AIMPPI_SOURCE_DIR="${PROJECT
 aimppi_test(test_planner_ood_response SOURCES test_ood_response.cpp
   LIBS aimppi_graph nlohmann_json::nlohmann_json)
 target_compile_definitions(test_planner_ood_response PRIVATE AIMPPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Recovery from a stop off the path's heading.
+aimppi_test(test_planner_recovery SOURCES test_recovery.cpp LIBS aimppi_graph)

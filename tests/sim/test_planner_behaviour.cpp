@@ -95,7 +95,10 @@ Outcome run_left_turn(const LeftTurn& t) {
 // predictor does not expect the stopped car to stay stopped; a known
 // weakness, docs/model_card.md, which the evaluation's left-turn deadlock
 // rate measures). Closed loops depend on the kernels' rounding, so the test
-// asks for at least 2.
+// asks for at least 2. (Seed 6 against the non-yielding car on AVX-512:
+// the ego brakes and swerves right as the car crosses and comes to rest
+// 0.94 rad off its path; it turns only with the recovery samples,
+// MppiOptions::recovery_fraction, docs/planner.md.)
 TEST(PlannerBehaviour, StopsForANonYieldingCarAndGoesFirstWhenItYields) {
   int went_first = 0;
   for (std::uint64_t seed = 1; seed <= 9; ++seed) {

@@ -11,7 +11,9 @@
 // over_budget (0/1: the cycle ran past budget.cycle_ms); ood_agents (the
 // predicted agents outside the model's training ranges, 0 when the ranges
 // were not checked; docs/planner.md) and out_of_distribution (0/1: any
-// reason, also a scene-level one with no agent predicted); plus the planned
+// reason, also a scene-level one with no agent predicted), recovery (0/1:
+// samples were drawn around the path-following recovery plan,
+// MppiOptions::recovery_fraction); plus the planned
 // trajectory's rear-axle positions (plan_points() = horizon + 1).
 //
 // An optional *shadow* planner sees the same scenes but never drives; its
