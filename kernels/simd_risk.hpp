@@ -26,10 +26,12 @@ inline float table_reach(const RiskGeometry& g) {
   return static_cast<float>((g.ego_radius + g.agent_radius + t_end * g.sigma) * 1.001 + 1e-3);
 }
 
-// table[j] and table[j + 1] for the lanes of j (p0, p1). On AVX2 one 64-bit
-// gather per four lanes fetches both entries (unaligned pairs), half the
-// element loads of two float gathers, and xsimd 8's float gather would go
-// through a per-lane fallback call. Other ISAs use xsimd's gather.
+// table[j] and table[j + 1] for the lanes of j (p0, p1). On AVX2 and
+// AVX-512 one 64-bit gather per four (eight) lanes fetches both entries
+// (unaligned pairs): half the element loads of two float gathers, and
+// xsimd 8's float gather there goes through a per-lane fallback (16 scalar
+// loads and inserts on AVX-512). Other ISAs use xsimd's gather. The values
+// are the table's, so every variant gives the same bits.
 template <class A>
 inline void gather_pair(const float* table, const xsimd::batch<std::int32_t, A>& j, Floats<A>* p0,
                         Floats<A>* p1) {
@@ -50,6 +52,19 @@ inline void gather_pair(const float* table, const xsimd::batch<std::int32_t, A>&
     const __m256 odd = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
     *p0 = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(even), _MM_SHUFFLE(3, 1, 2, 0)));
     *p1 = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(odd), _MM_SHUFFLE(3, 1, 2, 0)));
+  } else if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
+    const __m512i idx = j;
+    const auto* base = reinterpret_cast<const double*>(table);
+    const __m512d none = _mm512_setzero_pd();  // masked form: see the AVX2 case
+    const __m512 lo = _mm512_castpd_ps(
+        _mm512_mask_i32gather_pd(none, 0xff, _mm512_castsi512_si256(idx), base, 4));
+    const __m512 hi = _mm512_castpd_ps(
+        _mm512_mask_i32gather_pd(none, 0xff, _mm512_extracti64x4_epi64(idx, 1), base, 4));
+    // lo holds (p0, p1) of lanes 0-7 interleaved, hi those of lanes 8-15.
+    const __m512i even =
+        _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    *p0 = _mm512_permutex2var_ps(lo, even, hi);
+    *p1 = _mm512_permutex2var_ps(lo, _mm512_add_epi32(even, _mm512_set1_epi32(1)), hi);
   } else {
     *p0 = Floats<A>::gather(table, j);
     *p1 = Floats<A>::gather(table + 1, j);
@@ -285,7 +300,9 @@ inline bool mixture_box(const RiskGeometry& g, const float* ax, const float* ay,
 // The lanes of a mask as bits (lane l: bit l).
 template <class A>
 inline unsigned lane_bits(const xsimd::batch_bool<float, A>& m) {
-  if constexpr (std::is_base_of_v<xsimd::avx, A> && !std::is_base_of_v<xsimd::avx512f, A>) {
+  if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
+    return static_cast<unsigned>(static_cast<__mmask16>(m));  // the mask register itself
+  } else if constexpr (std::is_base_of_v<xsimd::avx, A>) {
     return static_cast<unsigned>(_mm256_movemask_ps(m));
   } else if constexpr (std::is_base_of_v<xsimd::sse2, A>) {
     return static_cast<unsigned>(_mm_movemask_ps(m));
