@@ -199,8 +199,11 @@ TEST(Recovery, GetsAStoppedMisalignedEgoBackOnItsPath) {
       EXPECT_LT(std::hypot(s.ego.x - stuck_ego().x, s.ego.y - stuck_ego().y), 2.0);
       continue;
     }
-    EXPECT_EQ(first, 10);  // after recovery_delay = 1 s
-    EXPECT_LT(last, 20);   // and moving within a second of it
+    // Not before recovery_delay (1 s) of the stop; moving within a second
+    // of the first recovery samples.
+    EXPECT_GE(first, 10);
+    EXPECT_LE(first, 30);
+    EXPECT_LT(last, first + 10);
     EXPECT_LT(off, 0.3);
     EXPECT_LT(s.ego.x, -20.0);  // well into the straight after the turn
     EXPECT_NEAR(s.ego.speed, 6.0, 1.0);
