@@ -4,16 +4,14 @@
 #include <cmath>
 #include <limits>
 
+#include "planner/scene_checks.hpp"
+
 namespace aimppi::detail {
 namespace {
 
 constexpr double kSteeringTimeConstant = 0.3;  // s, steering error closed in this time
 constexpr double kSpeedTimeConstant = 1.0;     // s, speed error closed in this time
 constexpr double kLookaheadTime = 1.0;         // s of travel
-
-double wrap(double a) {
-  return std::remainder(a, 2.0 * 3.14159265358979323846);
-}
 
 }  // namespace
 
@@ -47,7 +45,7 @@ Point2 path_point_at(const kernels::PathView& path, double s) {
 double heading_error(const kernels::PathView& path, const EgoState& state) {
   if (path.segments <= 0) return 0.0;
   const PathProjection q = project_on_path(path, state.x, state.y);
-  return std::abs(wrap(state.heading - std::atan2(q.uy, q.ux)));
+  return std::abs(wrap_angle(state.heading - std::atan2(q.uy, q.ux)));
 }
 
 void pursuit_controls(const kernels::PathView& path, const VehicleParams& vehicle, double dt,
@@ -62,7 +60,7 @@ void pursuit_controls(const kernels::PathView& path, const VehicleParams& vehicl
       const Point2 goal = path_point_at(path, q.s + lookahead);
       const double dx = goal.x - s.x, dy = goal.y - s.y;
       const double dist = std::max(std::hypot(dx, dy), 1e-3);
-      const double alpha = wrap(std::atan2(dy, dx) - s.heading);
+      const double alpha = wrap_angle(std::atan2(dy, dx) - s.heading);
       const double want = std::clamp(std::atan(2.0 * vehicle.wheelbase * std::sin(alpha) / dist),
                                      -vehicle.max_steering, vehicle.max_steering);
       u.steering_rate = (want - s.steering) / kSteeringTimeConstant;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "aimppi/aimppi.hpp"
+#include "planner/route_distance.hpp"
 
 namespace aimppi {
 namespace {
@@ -22,16 +23,7 @@ std::vector<Point2> curved_route() {
   return pts;
 }
 
-double distance_to(const std::vector<Point2>& pts, double x, double y) {
-  double best = INFINITY;
-  for (std::size_t j = 0; j + 1 < pts.size(); ++j) {
-    const double dx = pts[j + 1].x - pts[j].x, dy = pts[j + 1].y - pts[j].y;
-    const double t =
-        std::clamp(((x - pts[j].x) * dx + (y - pts[j].y) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
-    best = std::min(best, std::hypot(pts[j].x + t * dx - x, pts[j].y + t * dy - y));
-  }
-  return best;
-}
+using testing::distance_to;
 
 TEST(ClosedLoop, ConvergesFromTwoMetresOffsetWithinFiveSeconds) {
   PlannerOptions o;

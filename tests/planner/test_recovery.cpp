@@ -14,6 +14,7 @@
 #include "planner/mppi_core.hpp"
 #include "planner/recovery.hpp"
 #include "planner/route.hpp"
+#include "planner/route_distance.hpp"
 
 namespace aimppi::detail {
 namespace {
@@ -37,16 +38,7 @@ EgoState stuck_ego() {
   return {1.728, -2.111, 1.163, 0.03, 0.575};
 }
 
-double distance_to(const std::vector<Point2>& pts, double x, double y) {
-  double best = INFINITY;
-  for (std::size_t j = 0; j + 1 < pts.size(); ++j) {
-    const double dx = pts[j + 1].x - pts[j].x, dy = pts[j + 1].y - pts[j].y;
-    const double t =
-        std::clamp(((x - pts[j].x) * dx + (y - pts[j].y) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
-    best = std::min(best, std::hypot(pts[j].x + t * dx - x, pts[j].y + t * dy - y));
-  }
-  return best;
-}
+using testing::distance_to;
 
 struct BuiltPath {
   RoutePath path;
