@@ -132,6 +132,16 @@ struct Bf16LinearKernel {
   // y[n, out] (mode) x[n, in] w^T + b with wp = pack_bf16_weights(w [out, in]).
   void (*linear)(const float* x, int ld_x, int n, int in, const std::uint16_t* wp, const float* b,
                  int out, float* y, int ld_y, LinearMode mode);
+  // The same product of the rows' layer norm (DenseKernels::layer_norm with
+  // gain g and bias beta, [in] each) instead of x: each row is normalised as
+  // it is rounded to bf16 and never stored in float32. At in = 64 (the
+  // shipped width) the normalised values are the AVX-512 layer norm's bit for
+  // bit, so the result is that of layer_norm then linear exactly; at other
+  // widths the row's sums are taken in another order (within float32
+  // rounding of the two-step result before the bf16 rounding).
+  void (*norm_linear)(const float* x, int ld_x, int n, int in, const float* g, const float* beta,
+                      const std::uint16_t* wp, const float* b, int out, float* y, int ld_y,
+                      LinearMode mode);
 };
 
 // bf16 elements of the packed form of a [out, in] weight matrix: blocks of

@@ -9,6 +9,7 @@
 // of a tile are rounded to bf16 once into a stack buffer and reused for
 // every column tile. Inputs longer than kMaxIn are summed in chunks through
 // y (float32 partial sums). Summation order depends on the sizes only.
+// norm_linear normalises the rows (layer norm) in that same rounding step.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -16,9 +17,11 @@
 
 #include <immintrin.h>
 
+#include <cmath>
 #include <cstdint>
 
 #include "engine/dense.hpp"
+#include "engine/layer_norm_row.hpp"
 
 namespace aimppi::engine {
 namespace {
@@ -54,6 +57,55 @@ inline void convert_rows(const float* x, int ld_x, int nr, int k0, int kin, std:
       }
       // Low 16 bf16 from the second operand: x[k .. k + 31] in order.
       _mm512_storeu_si512(dst + k / 2, (__m512i)_mm512_cvtne2ps_pbh(hi, lo));
+    }
+  }
+}
+
+// The layer norm's statistics of one row: its mean and 1 / sqrt(var + 1e-5)
+// (two float passes, the generic layer norm's formula).
+struct RowStats {
+  float mean, inv_std;
+};
+
+inline RowStats row_stats(const float* xr, int in) {
+  float sum = 0.0f;
+  for (int k = 0; k < in; ++k) sum += xr[k];
+  const float inv_d = 1.0f / static_cast<float>(in);
+  const float mean = sum * inv_d;
+  float var = 0.0f;
+  for (int k = 0; k < in; ++k) var += (xr[k] - mean) * (xr[k] - mean);
+  return {mean, 1.0f / std::sqrt(var * inv_d + 1e-5f)};
+}
+
+// As convert_rows, of the rows normalised (gain g, bias beta): at the
+// shipped width by the AVX-512 layer norm's own row (layer_norm_row.hpp),
+// else from RowStats per element.
+inline void convert_norm_rows(const float* x, int ld_x, int nr, int in, int k0, int kin,
+                              const float* g, const float* beta, const RowStats* stats,
+                              std::uint32_t* xb) {
+  if (in == kNormRowWidth) {
+    const NormRow64 p = load_norm_row64(g, beta);
+    for (int r = 0; r < nr; ++r) {
+      __m512 v[4];
+      norm_row64(x + static_cast<long>(r) * ld_x, p, v);
+      std::uint32_t* dst = xb + r * kMaxPairs;
+      _mm512_storeu_si512(dst, (__m512i)_mm512_cvtne2ps_pbh(v[1], v[0]));
+      _mm512_storeu_si512(dst + 16, (__m512i)_mm512_cvtne2ps_pbh(v[3], v[2]));
+    }
+    return;
+  }
+  alignas(64) float row[32];
+  for (int r = 0; r < nr; ++r) {
+    const float* xr = x + static_cast<long>(r) * ld_x + k0;
+    std::uint32_t* dst = xb + r * kMaxPairs;
+    for (int k = 0; k < kin; k += 32) {
+      const int m = kin - k < 32 ? kin - k : 32;
+      for (int c = 0; c < 32; ++c) {
+        const int at = k0 + k + c;
+        row[c] = c < m ? (xr[k + c] - stats[r].mean) * stats[r].inv_std * g[at] + beta[at] : 0.0f;
+      }
+      _mm512_storeu_si512(
+          dst + k / 2, (__m512i)_mm512_cvtne2ps_pbh(_mm512_load_ps(row + 16), _mm512_load_ps(row)));
     }
   }
 }
@@ -123,21 +175,35 @@ TileFn pick(int nr, int nv) {
   }
 }
 
-void linear_bf16(const float* x, int ld_x, int n, int in, const std::uint16_t* wp, const float* b,
-                 int out, float* y, int ld_y, LinearMode mode) {
+// Both products: norm == nullptr rounds x as it is, else the layer norm
+// (gain norm[0], bias norm[1]) of each row.
+void product_bf16(const float* x, int ld_x, int n, int in, const float* const* norm,
+                  const std::uint16_t* wp, const float* b, int out, float* y, int ld_y,
+                  LinearMode mode) {
   if (n <= 0 || out <= 0) return;
   alignas(64) std::uint32_t xb[kRows * kMaxPairs];
+  RowStats stats[kRows];
   const int kpt = (in + 1) / 2;                      // pairs in all
   const long wstride = static_cast<long>(kpt) * 32;  // bf16 per 16-column block
   const int chunks = in > 0 ? (in + kMaxIn - 1) / kMaxIn : 1;
   for (int r0 = 0; r0 < n; r0 += kRows) {
     const int nr = n - r0 < kRows ? n - r0 : kRows;
+    const float* xr = x + static_cast<long>(r0) * ld_x;
     float* yr = y + static_cast<long>(r0) * ld_y;
+    if (norm != nullptr && in != kNormRowWidth) {
+      for (int r = 0; r < nr; ++r) stats[r] = row_stats(xr + static_cast<long>(r) * ld_x, in);
+    }
     for (int ci = 0; ci < chunks; ++ci) {
       const int k0 = ci * kMaxIn;
       const int kin = in - k0 < kMaxIn ? in - k0 : kMaxIn;
       const int kp = kin > 0 ? (kin + 1) / 2 : 0;
-      if (kin > 0) convert_rows(x + static_cast<long>(r0) * ld_x, ld_x, nr, k0, kin, xb);
+      if (kin > 0) {
+        if (norm == nullptr) {
+          convert_rows(xr, ld_x, nr, k0, kin, xb);
+        } else {
+          convert_norm_rows(xr, ld_x, nr, in, k0, kin, norm[0], norm[1], stats, xb);
+        }
+      }
       const Epilogue ep{ci == 0 ? b : nullptr, ci > 0 || mode == LinearMode::kAdd,
                         ci == chunks - 1 && mode == LinearMode::kSetRelu};
       for (int c0 = 0; c0 < out; c0 += 16 * kMaxNv) {
@@ -150,12 +216,24 @@ void linear_bf16(const float* x, int ld_x, int n, int in, const std::uint16_t* w
   }
 }
 
+void linear_bf16(const float* x, int ld_x, int n, int in, const std::uint16_t* wp, const float* b,
+                 int out, float* y, int ld_y, LinearMode mode) {
+  product_bf16(x, ld_x, n, in, nullptr, wp, b, out, y, ld_y, mode);
+}
+
+void norm_linear_bf16(const float* x, int ld_x, int n, int in, const float* g, const float* beta,
+                      const std::uint16_t* wp, const float* b, int out, float* y, int ld_y,
+                      LinearMode mode) {
+  const float* const norm[2] = {g, beta};
+  product_bf16(x, ld_x, n, in, norm, wp, b, out, y, ld_y, mode);
+}
+
 }  // namespace
 
 namespace detail {
 
 const Bf16LinearKernel& bf16_linear_avx512() {
-  static constexpr Bf16LinearKernel kKernel{"avx512bf16", &linear_bf16};
+  static constexpr Bf16LinearKernel kKernel{"avx512bf16", &linear_bf16, &norm_linear_bf16};
   return kKernel;
 }
 

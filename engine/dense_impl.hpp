@@ -11,6 +11,7 @@
 #endif
 
 #include "engine/dense.hpp"
+#include "engine/layer_norm_row.hpp"
 
 namespace aimppi::engine {
 namespace {
@@ -64,30 +65,14 @@ void layer_norm_impl(const float* x, int ld_x, int n, int d, const float* g, con
                      float* y, int ld_y) {
   const float inv_d = 1.0f / static_cast<float>(d);
 #if defined(__AVX512F__)
-  if (d == 64) {
+  if (d == kNormRowWidth) {
     // The shipped width: a row in four registers, one pass over memory.
-    const __m512 g0 = _mm512_loadu_ps(g), g1 = _mm512_loadu_ps(g + 16),
-                 g2 = _mm512_loadu_ps(g + 32), g3 = _mm512_loadu_ps(g + 48);
-    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16),
-                 b2 = _mm512_loadu_ps(b + 32), b3 = _mm512_loadu_ps(b + 48);
+    const NormRow64 p = load_norm_row64(g, b);
     for (int i = 0; i < n; ++i) {
-      const float* xi = x + static_cast<long>(i) * ld_x;
       float* yi = y + static_cast<long>(i) * ld_y;
-      const __m512 x0 = _mm512_loadu_ps(xi), x1 = _mm512_loadu_ps(xi + 16),
-                   x2 = _mm512_loadu_ps(xi + 32), x3 = _mm512_loadu_ps(xi + 48);
-      const float mean =
-          _mm512_reduce_add_ps(_mm512_add_ps(_mm512_add_ps(x0, x1), _mm512_add_ps(x2, x3))) * inv_d;
-      const __m512 m = _mm512_set1_ps(mean);
-      const __m512 c0 = _mm512_sub_ps(x0, m), c1 = _mm512_sub_ps(x1, m), c2 = _mm512_sub_ps(x2, m),
-                   c3 = _mm512_sub_ps(x3, m);
-      const __m512 q = _mm512_add_ps(_mm512_fmadd_ps(c0, c0, _mm512_mul_ps(c1, c1)),
-                                     _mm512_fmadd_ps(c2, c2, _mm512_mul_ps(c3, c3)));
-      const float rs = 1.0f / std::sqrt(_mm512_reduce_add_ps(q) * inv_d + 1e-5f);
-      const __m512 r = _mm512_set1_ps(rs);
-      _mm512_storeu_ps(yi, _mm512_fmadd_ps(_mm512_mul_ps(c0, r), g0, b0));
-      _mm512_storeu_ps(yi + 16, _mm512_fmadd_ps(_mm512_mul_ps(c1, r), g1, b1));
-      _mm512_storeu_ps(yi + 32, _mm512_fmadd_ps(_mm512_mul_ps(c2, r), g2, b2));
-      _mm512_storeu_ps(yi + 48, _mm512_fmadd_ps(_mm512_mul_ps(c3, r), g3, b3));
+      __m512 r[4];
+      norm_row64(x + static_cast<long>(i) * ld_x, p, r);
+      for (int v = 0; v < 4; ++v) _mm512_storeu_ps(yi + 16 * v, r[v]);
     }
     return;
   }

@@ -327,8 +327,8 @@ void Predictor::attention_block(const Block& b, int layer, int kind, int slot, c
   float* agg = ws->agg.data();
   // xn = LN_dst(x); proj = [q | k | v | gate-xn part + gate bias] (self
   // blocks) or [q | gate-xn part + gate bias] (map block): one product.
-  k_->layer_norm(x, d, n, d, w.ln_dst_w, w.ln_dst_b, xn, d);
-  linear(xn, d, n, d, b.wcat.data(), b.wcat_bf, b.bcat.data(), P, proj, P, LinearMode::kSet);
+  norm_linear(x, n, w.ln_dst_w, w.ln_dst_b, xn, b.wcat.data(), b.wcat_bf, b.bcat.data(), P, proj, P,
+              LinearMode::kSet);
 
   AttentionArgs at;
   at.n = n;
@@ -451,15 +451,13 @@ void Predictor::forward(int step, const MapCache& map, Workspace* ws) const {
     }
     // x += Linear(ffn -> d)(ReLU(Linear(d -> ffn)(LN(x)))).
     const LayerWeights& lw = w.layers[l];
-    k_->layer_norm(x, d, n, d, lw.ffn_ln_w, lw.ffn_ln_b, ws->xn.data(), d);
-    linear(ws->xn.data(), d, n, d, lw.ffn1_w, ffn1_bf_[l], lw.ffn1_b, a.ffn, h, a.ffn,
-           LinearMode::kSetRelu);
+    norm_linear(x, n, lw.ffn_ln_w, lw.ffn_ln_b, ws->xn.data(), lw.ffn1_w, ffn1_bf_[l], lw.ffn1_b,
+                a.ffn, h, a.ffn, LinearMode::kSetRelu);
     linear(h, a.ffn, n, a.ffn, lw.ffn2_w, ffn2_bf_[l], lw.ffn2_b, d, x, d, LinearMode::kAdd);
     ws->flops += 4.0 * n * d * a.ffn;
   }
-  k_->layer_norm(x, d, n, d, w.head_ln_w, w.head_ln_b, ws->xn.data(), d);
-  linear(ws->xn.data(), d, n, d, w.head_w, head_bf_, w.head_b, a.vocab, ws->logits.data(), a.vocab,
-         LinearMode::kSet);
+  norm_linear(x, n, w.head_ln_w, w.head_ln_b, ws->xn.data(), w.head_w, head_bf_, w.head_b, a.vocab,
+              ws->logits.data(), a.vocab, LinearMode::kSet);
   ws->flops += 2.0 * n * d * a.vocab;
 }
 

@@ -135,6 +135,22 @@ class Predictor {
     }
   }
 
+  // y (mode) LN(x) w^T + b (gain g, bias beta): fused into the bf16 product
+  // when it runs (Bf16LinearKernel::norm_linear; bit for bit the two steps
+  // at the shipped width, which is the only width fused), else the layer
+  // norm into xn and the product from there.
+  void norm_linear(const float* x, int n, const float* g, const float* beta, float* xn,
+                   const float* w, const Packed& wp, const float* b, int out, float* y, int ld_y,
+                   LinearMode mode) const {
+    const int d = arch().d;
+    if (bf_ != nullptr && !wp.empty() && d == 64) {
+      bf_->norm_linear(x, d, n, d, g, beta, wp.data(), b, out, y, ld_y, mode);
+    } else {
+      k_->layer_norm(x, d, n, d, g, beta, xn, d);
+      linear(xn, d, n, d, w, wp, b, out, y, ld_y, mode);
+    }
+  }
+
   const Model* model_ = nullptr;
   const DenseKernels* k_ = nullptr;
   const Bf16LinearKernel* bf_ = nullptr;

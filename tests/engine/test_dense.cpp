@@ -421,5 +421,62 @@ TEST(DenseBf16, LinearAgainstFloat32) {
   EXPECT_LT(rms, 2 * u);
 }
 
+// The product of the rows' layer norm against the two steps it fuses (the
+// AVX-512 layer norm into a float32 buffer, then the bf16 product): bit for
+// bit at the shipped width 64, for every mode, with and without bias, row
+// counts around the tile of six, padded leading dimensions, rows of very
+// different scales; at other widths (one chunk and several) within the bf16
+// rounding of the normalised inputs, whose float32 values may differ in the
+// last bit (2^-8 relative of sum |xn_i w_i|, + float32 summation).
+TEST(DenseBf16, NormLinearIsLayerNormThenLinear) {
+  const Bf16LinearKernel* bk = find_bf16_linear();
+  const DenseKernels* fk = find_dense_kernels("avx512");
+  if (bk == nullptr || fk == nullptr) GTEST_SKIP() << "this CPU has no AVX512_BF16";
+  std::mt19937 g(12);
+  constexpr double u = 0x1p-8;
+  const int shapes[][3] = {{144, 64, 256}, {144, 64, 128}, {1152, 64, 512},
+                           {1, 64, 16},    {7, 64, 100},   {0, 64, 64},
+                           {13, 48, 70},   {5, 3, 20},     {3, 2500, 33}};
+  for (const auto& s : shapes) {
+    const int n = s[0], in = s[1], out = s[2], ldx = in + 5, ldy = out + 3;
+    auto x = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldx, g, 3.0f);
+    for (int i = 0; i < n; i += 4) {  // some rows far from zero mean and unit scale
+      for (int c = 0; c < in; ++c) x[i * ldx + c] = 40.0f + 1e-3f * x[i * ldx + c];
+    }
+    const auto gain = rnd(in, g, 2.0f), beta = rnd(in, g);
+    const auto w = rnd(static_cast<std::size_t>(out) * in, g, 0.3f);
+    const auto b = rnd(out, g);
+    std::vector<std::uint16_t> wp(bf16_packed_elements(out, in));
+    pack_bf16_weights(w.data(), out, in, wp.data());
+    std::vector<float> xn(static_cast<std::size_t>(std::max(n, 1)) * in);
+    fk->layer_norm(x.data(), ldx, n, in, gain.data(), beta.data(), xn.data(), in);
+    for (LinearMode mode : {LinearMode::kSet, LinearMode::kSetRelu, LinearMode::kAdd}) {
+      for (const float* bias : {b.data(), static_cast<const float*>(nullptr)}) {
+        const auto y0 = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldy, g);
+        auto fused = y0, steps = y0;
+        bk->norm_linear(x.data(), ldx, n, in, gain.data(), beta.data(), wp.data(), bias, out,
+                        fused.data(), ldy, mode);
+        bk->linear(xn.data(), in, n, in, wp.data(), bias, out, steps.data(), ldy, mode);
+        for (int i = 0; i < n; ++i) {
+          for (int o = 0; o < ldy; ++o) {
+            const float got = fused[i * ldy + o], want = steps[i * ldy + o];
+            if (in == 64 || o >= out) {
+              ASSERT_EQ(got, want) << n << "x" << in << "x" << out << " row " << i << " col " << o;
+              continue;
+            }
+            double abs_sum = 0.0;
+            for (int c = 0; c < in; ++c) abs_sum += std::abs(xn[i * in + c] * w[o * in + c]);
+            ASSERT_NEAR(got, want, 2 * u * abs_sum + 1e-5 * (1.0 + std::abs(want)))
+                << n << "x" << in << "x" << out << " row " << i << " col " << o;
+          }
+        }
+        for (std::size_t r = static_cast<std::size_t>(n) * ldy; r < fused.size(); ++r) {
+          ASSERT_EQ(fused[r], y0[r]);  // rows beyond n untouched
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace aimppi::engine
