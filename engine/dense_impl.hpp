@@ -143,6 +143,92 @@ inline __m128 sum4x16(__m512 p0, __m512 p1, __m512 p2, __m512 p3) {
 }
 #endif
 
+#if defined(__AVX512F__)
+// One row of the four-head attention at the shipped widths (head and edge
+// width 16), whole: the scores stored source-major (score[4 j + h]), so the
+// softmax's maximum, sum and scaling run on the four heads at once, each
+// lane summing its head's terms in source order; the exponentials are
+// Eigen's AVX-512 exp for every score (all in 16-wide packets, whatever the
+// count or the scratch's alignment); the aggregation reads the weights back
+// by broadcast, all four heads per source.
+inline void attention_row_h4(const AttentionArgs& a, const float* q, const float* qe,
+                             const std::int32_t* src, const float* e, int m, float scale,
+                             float* score, float* agg, float* eb) {
+  const __m512 q0 = _mm512_loadu_ps(q), q1 = _mm512_loadu_ps(q + 16), q2 = _mm512_loadu_ps(q + 32),
+               q3 = _mm512_loadu_ps(q + 48);
+  const __m512 e0 = _mm512_loadu_ps(qe), e1 = _mm512_loadu_ps(qe + 16),
+               e2 = _mm512_loadu_ps(qe + 32), e3 = _mm512_loadu_ps(qe + 48);
+  const __m128 sc4 = _mm_set1_ps(scale);
+  __m128 mx = _mm_setzero_ps();
+  for (int j = 0; j < m; ++j) {
+    const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
+    // The value row is read after the softmax: fetch it now (its four
+    // cache lines otherwise stall the aggregation below).
+    const char* vj = reinterpret_cast<const char*>(a.values + static_cast<long>(src[j]) * a.ld_kv);
+    _mm_prefetch(vj, _MM_HINT_T0);
+    _mm_prefetch(vj + 64, _MM_HINT_T0);
+    _mm_prefetch(vj + 128, _MM_HINT_T0);
+    _mm_prefetch(vj + 192, _MM_HINT_T0);
+    const __m512 ej = _mm512_loadu_ps(e + j * 16);
+    const __m512 p0 = _mm512_fmadd_ps(e0, ej, _mm512_mul_ps(q0, _mm512_loadu_ps(kj)));
+    const __m512 p1 = _mm512_fmadd_ps(e1, ej, _mm512_mul_ps(q1, _mm512_loadu_ps(kj + 16)));
+    const __m512 p2 = _mm512_fmadd_ps(e2, ej, _mm512_mul_ps(q2, _mm512_loadu_ps(kj + 32)));
+    const __m512 p3 = _mm512_fmadd_ps(e3, ej, _mm512_mul_ps(q3, _mm512_loadu_ps(kj + 48)));
+    const __m128 s = _mm_mul_ps(sum4x16(p0, p1, p2, p3), sc4);
+    _mm_storeu_ps(score + 4 * j, s);
+    // s > mx ? s : mx, the scalar rule (a NaN score never becomes the maximum).
+    mx = j == 0 ? s : _mm_max_ps(s, mx);
+  }
+  // exp(score - max) per head, 16 scores (four sources) at a time.
+  const __m512 mx16 = _mm512_broadcast_f32x4(mx);
+  const int total = 4 * m;
+  for (int k = 0; k < total; k += 16) {
+    const int left = total - k;
+    const __mmask16 lanes =
+        left >= 16 ? static_cast<__mmask16>(0xffff) : static_cast<__mmask16>((1u << left) - 1u);
+    const __m512 x = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, score + k), mx16);
+    _mm512_mask_storeu_ps(score + k, lanes, Eigen::internal::pexp<Eigen::internal::Packet16f>(x));
+  }
+  __m128 z = _mm_setzero_ps();
+  for (int j = 0; j < m; ++j) z = _mm_add_ps(z, _mm_loadu_ps(score + 4 * j));
+  const __m512 inv = _mm512_broadcast_f32x4(_mm_div_ps(_mm_set1_ps(1.0f), z));
+  for (int k = 0; k < total; k += 16) {
+    const int left = total - k;
+    const __mmask16 lanes =
+        left >= 16 ? static_cast<__mmask16>(0xffff) : static_cast<__mmask16>((1u << left) - 1u);
+    _mm512_mask_storeu_ps(score + k, lanes,
+                          _mm512_mul_ps(_mm512_maskz_loadu_ps(lanes, score + k), inv));
+  }
+  // All four heads per source: eight independent accumulators (one chain of
+  // FMAs per head would wait on its own latency).
+  __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+  __m512 b0 = a0, b1 = a0, b2 = a0, b3 = a0;
+  for (int j = 0; j < m; ++j) {
+    const float* vj = a.values + static_cast<long>(src[j]) * a.ld_kv;
+    const __m512 ej = _mm512_loadu_ps(e + j * 16);
+    const float* wj = score + 4 * j;
+    const __m512 p0 = _mm512_set1_ps(wj[0]), p1 = _mm512_set1_ps(wj[1]), p2 = _mm512_set1_ps(wj[2]),
+                 p3 = _mm512_set1_ps(wj[3]);
+    a0 = _mm512_fmadd_ps(p0, _mm512_loadu_ps(vj), a0);
+    a1 = _mm512_fmadd_ps(p1, _mm512_loadu_ps(vj + 16), a1);
+    a2 = _mm512_fmadd_ps(p2, _mm512_loadu_ps(vj + 32), a2);
+    a3 = _mm512_fmadd_ps(p3, _mm512_loadu_ps(vj + 48), a3);
+    b0 = _mm512_fmadd_ps(p0, ej, b0);
+    b1 = _mm512_fmadd_ps(p1, ej, b1);
+    b2 = _mm512_fmadd_ps(p2, ej, b2);
+    b3 = _mm512_fmadd_ps(p3, ej, b3);
+  }
+  _mm512_storeu_ps(agg, a0);
+  _mm512_storeu_ps(agg + 16, a1);
+  _mm512_storeu_ps(agg + 32, a2);
+  _mm512_storeu_ps(agg + 48, a3);
+  _mm512_storeu_ps(eb, b0);
+  _mm512_storeu_ps(eb + 16, b1);
+  _mm512_storeu_ps(eb + 32, b2);
+  _mm512_storeu_ps(eb + 48, b3);
+}
+#endif
+
 // The per-row part of the attention: scores, softmax, value and edge
 // aggregation. DH/EH > 0 fix the head and edge widths at compile time (the
 // shipped 16/16 fill one AVX-512 register: one fused reduction per score).
@@ -167,43 +253,15 @@ void attention_rows(const AttentionArgs& a) {
     const float* qe = a.qe + static_cast<long>(i) * he;
     const std::int32_t* src = a.sources + static_cast<long>(i) * a.max_sources;
     const float* e = a.edges + static_cast<long>(i) * a.max_sources * eh;
-    bool scored = false;
 #if defined(__AVX512F__)
     if constexpr (DH == 16 && EH == 16) {
       if (H == 4) {
-        // The four heads' scores of a source at once.
-        const __m512 q0 = _mm512_loadu_ps(q), q1 = _mm512_loadu_ps(q + 16),
-                     q2 = _mm512_loadu_ps(q + 32), q3 = _mm512_loadu_ps(q + 48);
-        const __m512 e0 = _mm512_loadu_ps(qe), e1 = _mm512_loadu_ps(qe + 16),
-                     e2 = _mm512_loadu_ps(qe + 32), e3 = _mm512_loadu_ps(qe + 48);
-        const __m128 sc4 = _mm_set1_ps(scale);
-        for (int j = 0; j < m; ++j) {
-          const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
-          // The value row is read after the softmax: fetch it now (its four
-          // cache lines otherwise stall the aggregation below).
-          const char* vj =
-              reinterpret_cast<const char*>(a.values + static_cast<long>(src[j]) * a.ld_kv);
-          _mm_prefetch(vj, _MM_HINT_T0);
-          _mm_prefetch(vj + 64, _MM_HINT_T0);
-          _mm_prefetch(vj + 128, _MM_HINT_T0);
-          _mm_prefetch(vj + 192, _MM_HINT_T0);
-          const __m512 ej = _mm512_loadu_ps(e + j * 16);
-          const __m512 p0 = _mm512_fmadd_ps(e0, ej, _mm512_mul_ps(q0, _mm512_loadu_ps(kj)));
-          const __m512 p1 = _mm512_fmadd_ps(e1, ej, _mm512_mul_ps(q1, _mm512_loadu_ps(kj + 16)));
-          const __m512 p2 = _mm512_fmadd_ps(e2, ej, _mm512_mul_ps(q2, _mm512_loadu_ps(kj + 32)));
-          const __m512 p3 = _mm512_fmadd_ps(e3, ej, _mm512_mul_ps(q3, _mm512_loadu_ps(kj + 48)));
-          alignas(16) float r[4];
-          _mm_store_ps(r, _mm_mul_ps(sum4x16(p0, p1, p2, p3), sc4));
-          score[j] = r[0];
-          score[m + j] = r[1];
-          score[2 * m + j] = r[2];
-          score[3 * m + j] = r[3];
-        }
-        scored = true;
+        attention_row_h4(a, q, qe, src, e, m, scale, score, agg, eb);
+        continue;
       }
     }
 #endif
-    for (int j = 0; j < m && !scored; ++j) {
+    for (int j = 0; j < m; ++j) {
       const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
       const float* ej = e + j * eh;
       for (int h = 0; h < H; ++h) {
@@ -231,35 +289,6 @@ void attention_rows(const AttentionArgs& a) {
     }
 #if defined(__AVX512F__)
     if constexpr (DH == 16 && EH == 16) {
-      if (H == 4) {
-        // All four heads per source: eight independent accumulators (one
-        // chain of FMAs per head would wait on its own latency).
-        __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
-        __m512 e0 = a0, e1 = a0, e2 = a0, e3 = a0;
-        for (int j = 0; j < m; ++j) {
-          const float* vj = a.values + static_cast<long>(src[j]) * a.ld_kv;
-          const __m512 ej = _mm512_loadu_ps(e + j * 16);
-          const __m512 p0 = _mm512_set1_ps(score[j]), p1 = _mm512_set1_ps(score[m + j]),
-                       p2 = _mm512_set1_ps(score[2 * m + j]), p3 = _mm512_set1_ps(score[3 * m + j]);
-          a0 = _mm512_fmadd_ps(p0, _mm512_loadu_ps(vj), a0);
-          a1 = _mm512_fmadd_ps(p1, _mm512_loadu_ps(vj + 16), a1);
-          a2 = _mm512_fmadd_ps(p2, _mm512_loadu_ps(vj + 32), a2);
-          a3 = _mm512_fmadd_ps(p3, _mm512_loadu_ps(vj + 48), a3);
-          e0 = _mm512_fmadd_ps(p0, ej, e0);
-          e1 = _mm512_fmadd_ps(p1, ej, e1);
-          e2 = _mm512_fmadd_ps(p2, ej, e2);
-          e3 = _mm512_fmadd_ps(p3, ej, e3);
-        }
-        _mm512_storeu_ps(agg, a0);
-        _mm512_storeu_ps(agg + 16, a1);
-        _mm512_storeu_ps(agg + 32, a2);
-        _mm512_storeu_ps(agg + 48, a3);
-        _mm512_storeu_ps(eb, e0);
-        _mm512_storeu_ps(eb + 16, e1);
-        _mm512_storeu_ps(eb + 32, e2);
-        _mm512_storeu_ps(eb + 48, e3);
-        continue;
-      }
       // Head-major, accumulating in registers.
       for (int h = 0; h < H; ++h) {
         __m512 acc = _mm512_setzero_ps(), eacc = _mm512_setzero_ps();

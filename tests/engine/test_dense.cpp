@@ -86,7 +86,9 @@ TEST_P(Dense, AttentionMatchesDirectFormula) {
   std::mt19937 g(3);
   for (auto [H, dh, eh] :
        {std::tuple{4, 16, 16}, std::tuple{2, 16, 16}, std::tuple{2, 8, 5}, std::tuple{1, 3, 16}}) {
-    const int d = H * dh, n = 23, S = 40, maxs = 7, ld_kv = d + 2;
+    // The four-head case with up to 19 sources: 76 scores, whole packets of
+    // 16 and a part one in the softmax of the AVX-512 row.
+    const int d = H * dh, n = 23, S = 40, maxs = H == 4 ? 19 : 7, ld_kv = d + 2;
     const auto q = rnd(n * d, g), keys = rnd(S * ld_kv, g), vals = rnd(S * ld_kv, g);
     const auto e = rnd(n * maxs * eh, g), wke = rnd(d * eh, g, 0.5f), wve = rnd(d * eh, g, 0.5f);
     std::vector<std::int32_t> src(n * maxs), cnt(n);
