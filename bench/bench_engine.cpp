@@ -11,6 +11,8 @@
 //
 // The model: models/garpm.safetensors when present (AIMPPI_MODEL overrides),
 // otherwise a random model of the default architecture with 512 tokens.
+// AIMPPI_ENGINE_ISA=sse2|avx2|avx512 runs the engine on that dense-kernel
+// variant instead of the best one (the label says which ran).
 #include <benchmark/benchmark.h>
 #include <tbb/task_arena.h>
 
@@ -62,6 +64,7 @@ SamplerOptions wref() {
   o.future_steps = 8;
   o.top_k = 8;
   o.workers = 2;
+  if (const char* isa = std::getenv("AIMPPI_ENGINE_ISA")) o.isa = isa;
   return o;
 }
 
