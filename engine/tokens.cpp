@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <numbers>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace aimppi::engine {
 
@@ -41,8 +44,12 @@ Status Vocabulary::create(const float* poses, int size, float box_length, float 
     if (!std::isfinite(p)) return Status(StatusCode::kModelError, "vocabulary pose is not finite");
   }
   v.contours_.resize(static_cast<std::size_t>(size) * 8);
-  for (int k = 0; k < size; ++k)
+  v.coords_.resize(static_cast<std::size_t>(size) * 8);
+  for (int k = 0; k < size; ++k) {
     box_contour(v.end_pose(k), box_length, box_width, &v.contours_[k * 8]);
+    for (int c = 0; c < 8; ++c)
+      v.coords_[static_cast<std::size_t>(c) * size + k] = v.contours_[k * 8 + c];
+  }
   *out = std::move(v);
   return Status::ok();
 }
@@ -70,11 +77,33 @@ void local_target(Pose current, Pose target, float box_length, float box_width, 
   }
 }
 
+// The corner distance of the float offsets: the double sum of the squares is
+// exact up to its one rounding (24-bit significands square within 53 bits),
+// so this is the float hypot without hypotf's call, and the same bits.
+inline float corner_distance(float dx, float dy) {
+  const double x = dx, y = dy;
+  return static_cast<float>(std::sqrt(x * x + y * y));
+}
+
 float summed_distance(const float* a, const float* b) {
   float sum = 0.0f;
-  for (int i = 0; i < 4; ++i) sum += std::hypot(a[2 * i] - b[2 * i], a[2 * i + 1] - b[2 * i + 1]);
+  for (int i = 0; i < 4; ++i)
+    sum += corner_distance(a[2 * i] - b[2 * i], a[2 * i + 1] - b[2 * i + 1]);
   return sum;
 }
+
+#if defined(__SSE2__)
+// Four tokens' corner distance: the same operations as corner_distance on
+// two lanes of doubles at a time (SSE2, the x86-64 baseline: no fused
+// multiply-add can enter).
+inline __m128 corner_distance4(__m128 dx, __m128 dy) {
+  const __m128d xl = _mm_cvtps_pd(dx), yl = _mm_cvtps_pd(dy);
+  const __m128d xh = _mm_cvtps_pd(_mm_movehl_ps(dx, dx)), yh = _mm_cvtps_pd(_mm_movehl_ps(dy, dy));
+  const __m128d sl = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(xl, xl), _mm_mul_pd(yl, yl)));
+  const __m128d sh = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(xh, xh), _mm_mul_pd(yh, yh)));
+  return _mm_movelh_ps(_mm_cvtpd_ps(sl), _mm_cvtpd_ps(sh));
+}
+#endif
 
 }  // namespace
 
@@ -89,7 +118,29 @@ int match_token(const Vocabulary& v, Pose current, Pose target) {
   local_target(current, target, v.box_length(), v.box_width(), t);
   int best = 0;
   float best_d = summed_distance(v.end_contour(0), t);
-  for (int k = 1; k < v.size(); ++k) {
+  int k = 1;
+#if defined(__SSE2__)
+  // Four tokens at a time, the first minimum kept in index order as below.
+  for (; k + 4 <= v.size(); k += 4) {
+    __m128 sum = _mm_setzero_ps();
+    for (int c = 0; c < 4; ++c) {
+      const __m128 dx =
+          _mm_sub_ps(_mm_loadu_ps(v.end_contour_coord(2 * c) + k), _mm_set1_ps(t[2 * c]));
+      const __m128 dy =
+          _mm_sub_ps(_mm_loadu_ps(v.end_contour_coord(2 * c + 1) + k), _mm_set1_ps(t[2 * c + 1]));
+      sum = _mm_add_ps(sum, corner_distance4(dx, dy));
+    }
+    alignas(16) float d[4];
+    _mm_store_ps(d, sum);
+    for (int l = 0; l < 4; ++l) {
+      if (d[l] < best_d) {
+        best_d = d[l];
+        best = k + l;
+      }
+    }
+  }
+#endif
+  for (; k < v.size(); ++k) {
     const float d = summed_distance(v.end_contour(k), t);
     if (d < best_d) {
       best_d = d;

@@ -48,12 +48,18 @@ class Vocabulary {
   // End contour of token k in its start frame: corners FL, FR, BR, BL as
   // x0 y0 x1 y1 x2 y2 x3 y3.
   const float* end_contour(int k) const { return &contours_[static_cast<std::size_t>(k) * 8]; }
+  // Coordinate c (x0 y0 .. x3 y3 as above) of every token's end contour,
+  // [size] (the matcher reads four tokens at a time).
+  const float* end_contour_coord(int c) const {
+    return &coords_[static_cast<std::size_t>(c) * size_];
+  }
 
  private:
   int size_ = 0;
   float box_length_ = 4.8f, box_width_ = 2.0f;
   std::vector<float> poses_;     // [size, 5, 3]
   std::vector<float> contours_;  // [size, 8]
+  std::vector<float> coords_;    // [8, size]: contours_ transposed
 };
 
 // Pose reached from `start` by pose j of token k (spec §2 "Pose from a token").
@@ -66,7 +72,9 @@ inline Pose apply_token(const Vocabulary& v, Pose start, int k) {
 void box_contour(Pose p, float length, float width, float out[8]);
 
 // Summed corner distance between token k placed at `current` and the box at
-// `target` (the rolling matcher's cost).
+// `target` (the rolling matcher's cost): each corner's distance is
+// float(sqrt(double(dx)^2 + double(dy)^2)) of the float offsets (glibc's
+// hypotf, bit for bit), summed in float corner by corner.
 float contour_distance(const Vocabulary& v, Pose current, int k, Pose target);
 
 // The token whose end contour placed at `current` is nearest (summed corner

@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <random>
 
 #include "engine/map_tokens.hpp"
 #include "engine/tokens.hpp"
@@ -58,6 +60,51 @@ TEST(Tokens, TiesGoToTheLowestIndex) {
   Vocabulary v;
   ASSERT_TRUE(Vocabulary::create(p.data(), 8, 4.8f, 2.0f, &v).is_ok());
   EXPECT_EQ(match_token(v, {}, apply_token(v, {}, 5)), 2);
+}
+
+// The matcher (four tokens at a time where SSE2 is there) against a plain
+// loop of libm's hypotf over random poses and vocabulary sizes that leave
+// every remainder of four: the same token, and the same distances as
+// contour_distance, bit for bit. A tie planted in the vectorised part goes
+// to the lower index.
+TEST(Tokens, MatchingIsThePlainLoopOfHypot) {
+  std::mt19937 g(5);
+  std::uniform_real_distribution<float> u(-30.0f, 30.0f), h(-3.2f, 3.2f);
+  for (int n : {1, 2, 5, 8, 63, 130}) {
+    const Vocabulary v = vocab(n);
+    for (int trial = 0; trial < 200; ++trial) {
+      const Pose cur{u(g), u(g), h(g)};
+      const Pose target = trial % 2 == 0 ? Pose{cur.x + 0.1f * u(g), cur.y + 0.1f * u(g), h(g)}
+                                         : Pose{u(g), u(g), h(g)};
+      float t[8], w[8];
+      box_contour(target, v.box_length(), v.box_width(), w);
+      const float c = std::cos(cur.heading), s = std::sin(cur.heading);
+      for (int i = 0; i < 4; ++i) {
+        const float dx = w[2 * i] - cur.x, dy = w[2 * i + 1] - cur.y;
+        t[2 * i] = c * dx + s * dy;
+        t[2 * i + 1] = -s * dx + c * dy;
+      }
+      int best = 0;
+      float best_d = 0.0f;
+      for (int k = 0; k < n; ++k) {
+        const float* e = v.end_contour(k);
+        float d = 0.0f;
+        for (int i = 0; i < 4; ++i) d += hypotf(e[2 * i] - t[2 * i], e[2 * i + 1] - t[2 * i + 1]);
+        const float got = contour_distance(v, cur, k, target);
+        ASSERT_EQ(std::memcmp(&got, &d, sizeof(d)), 0) << n << " " << k;
+        if (k == 0 || d < best_d) {
+          best_d = d;
+          best = k;
+        }
+      }
+      ASSERT_EQ(match_token(v, cur, target), best) << n << " trial " << trial;
+    }
+  }
+  std::vector<float> p = test::test_vocab(12, 4);
+  for (int j = 0; j < 15; ++j) p[7 * 15 + j] = p[6 * 15 + j];  // token 7 == token 6
+  Vocabulary v;
+  ASSERT_TRUE(Vocabulary::create(p.data(), 12, 4.8f, 2.0f, &v).is_ok());
+  EXPECT_EQ(match_token(v, {}, apply_token(v, {}, 7)), 6);
 }
 
 TEST(Tokens, RollingMatchingDoesNotAccumulateError) {
