@@ -56,10 +56,13 @@ inline void mulhilo(std::uint32_t m, const U32s<A>& x, U32s<A>& hi, U32s<A>& lo)
   hi = xsimd::bitwise_cast<U32s<A>>((even >> 32) | (odd & high));
 }
 
+// flatten: xsimd's sincos otherwise calls its range reduction
+// (trigo_reducer) out of line, the batches passed through memory.
 template <class A>
-void simd_gaussian_noise(std::uint64_t seed, std::uint64_t cycle, std::uint32_t step,
-                         std::uint32_t first_sample, int n, float* z0, float* z1,
-                         std::uint32_t* bits0, std::uint32_t* bits1) {
+[[gnu::flatten]] void simd_gaussian_noise(std::uint64_t seed, std::uint64_t cycle,
+                                          std::uint32_t step, std::uint32_t first_sample, int n,
+                                          float* z0, float* z1, std::uint32_t* bits0,
+                                          std::uint32_t* bits1) {
   using F = Floats<A>;
   using U = U32s<A>;
   using I = xsimd::batch<std::int32_t, A>;

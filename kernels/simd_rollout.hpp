@@ -75,9 +75,12 @@ inline void rollout_column(const BicycleConstants<A>& c, const Io& io, float* ac
   io.store(st.steering + row, s.steering);
 }
 
+// flatten: xsimd's sincos otherwise calls its range reduction
+// (trigo_reducer) out of line, the batches passed through memory.
 template <class A>
-void simd_rollout(const BicycleParams& p, const float init[5], float* accel, float* steering_rate,
-                  StateRows states, int n, int steps, int stride) {
+[[gnu::flatten]] void simd_rollout(const BicycleParams& p, const float init[5], float* accel,
+                                   float* steering_rate, StateRows states, int n, int steps,
+                                   int stride) {
   using F = Floats<A>;
   constexpr int kW = kLanes<A>;
   const BicycleConstants<A> c(p);

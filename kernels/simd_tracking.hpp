@@ -82,10 +82,13 @@ inline void tracking_stage(const TrackingConstants<A>& c, const PathView& path, 
   }
 }
 
+// flatten: xsimd's sincos otherwise calls its range reduction
+// (trigo_reducer) out of line, the batches passed through memory.
 template <class A>
-void simd_tracking_cost(const TrackingParams& p, const PathView& path, ConstStateRows states,
-                        const float* accel, const float* steering_rate, int n, int steps,
-                        int stride, float* scratch_s, CostRows out) {
+[[gnu::flatten]] void simd_tracking_cost(const TrackingParams& p, const PathView& path,
+                                         ConstStateRows states, const float* accel,
+                                         const float* steering_rate, int n, int steps, int stride,
+                                         float* scratch_s, CostRows out) {
   using F = Floats<A>;
   constexpr int kW = kLanes<A>;
   constexpr float kInf = std::numeric_limits<float>::infinity();
