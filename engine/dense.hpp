@@ -87,6 +87,12 @@ struct DenseKernels {
   // y[n, out] (mode) x[n, in] w^T + b, w: [out, in], b: [out] or null.
   void (*linear)(const float* x, int ld_x, int n, int in, const float* w, const float* b, int out,
                  float* y, int ld_y, LinearMode mode);
+  // The same product from wp = pack_f32_weights(w): register tiles reading x
+  // in place, each output one chain of fused multiply-adds over the inputs in
+  // order with the bias added after (so its last bits differ from linear's).
+  // Null in the baseline variant: callers then use linear.
+  void (*packed_linear)(const float* x, int ld_x, int n, int in, const float* wp, const float* b,
+                        int out, float* y, int ld_y, LinearMode mode);
   // y = (x - mean) / sqrt(var + 1e-5) * g + b per row of d (biased variance).
   void (*layer_norm)(const float* x, int ld_x, int n, int d, const float* g, const float* b,
                      float* y, int ld_y);
@@ -114,6 +120,14 @@ inline int select_scratch_floats(int vocab, int top_k) {
 inline int select_scratch_ints(int top_k) {
   return 2 * top_k + 1;
 }
+
+// Floats of the packed form of a [out, in] weight matrix for packed_linear:
+// blocks of 16 output rows, each [in][16] (zero padded past out).
+inline std::size_t f32_packed_elements(int out, int in) {
+  return static_cast<std::size_t>((out + 15) / 16) * static_cast<std::size_t>(in) * 16;
+}
+// Copies w [out, in] into that layout.
+void pack_f32_weights(const float* w, int out, int in, float* wp);
 
 // Reduced precision (optional, issue 7): the linear product with bf16
 // operands and float32 accumulation (AVX512_BF16's vdpbf16ps). Weights are

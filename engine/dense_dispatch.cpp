@@ -30,6 +30,18 @@ std::uint16_t float_to_bf16(float f) {
   return static_cast<std::uint16_t>(u >> 16);
 }
 
+void pack_f32_weights(const float* w, int out, int in, float* wp) {
+  for (int cb = 0; cb < (out + 15) / 16; ++cb) {
+    for (int k = 0; k < in; ++k) {
+      float* dst = wp + (static_cast<std::size_t>(cb) * in + k) * 16;
+      for (int j = 0; j < 16; ++j) {
+        const int o = cb * 16 + j;
+        dst[j] = o < out ? w[static_cast<std::size_t>(o) * in + k] : 0.0f;
+      }
+    }
+  }
+}
+
 void pack_bf16_weights(const float* w, int out, int in, std::uint16_t* wp) {
   const int kp = (in + 1) / 2;
   for (int cb = 0; cb < (out + 15) / 16; ++cb) {

@@ -145,6 +145,7 @@ void edge_encode_impl(const float* f, int m, const float* wt, const float* b, in
 }  // namespace aimppi::engine
 
 #include "engine/dense_attention_impl.hpp"
+#include "engine/dense_packed_impl.hpp"
 #include "engine/dense_select_impl.hpp"
 
 namespace aimppi::engine {
@@ -153,6 +154,7 @@ namespace {
 constexpr DenseKernels make_dense_kernels(const char* isa) {
   return DenseKernels{.isa = isa,
                       .linear = &linear_impl,
+                      .packed_linear = kPackedLinear,
                       .layer_norm = &layer_norm_impl,
                       .attention = &attention_impl,
                       .gate = &gate_impl,

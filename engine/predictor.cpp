@@ -161,39 +161,44 @@ Status Predictor::init(const Model& model, std::string_view isa, bool bf16) {
       }
     }
   }
-  // bf16 copies of the products' weights (inputs of 16 or more; the 3- and
-  // 4-feature input layers stay float32: negligible work, raw features).
-  // Only beside the AVX-512 dense kernels (the instructions extend AVX-512):
-  // with the baseline or AVX2 kernels chosen, or without AVX512_BF16, the
-  // products stay float32.
+  // Packed copies of the products' weights (inputs of 16 or more; the 3-
+  // and 4-feature input layers stay with `linear`: negligible work, raw
+  // features). bf16 only beside the AVX-512 dense kernels (the instructions
+  // extend AVX-512): with the baseline or AVX2 kernels chosen, or without
+  // AVX512_BF16, the products stay float32, packed where the kernels have
+  // packed_linear.
   bf_ = bf16 && std::string_view(k_->isa) == "avx512" ? find_bf16_linear() : nullptr;
-  ffn1_bf_.assign(a.layers, Packed{});
-  ffn2_bf_.assign(a.layers, Packed{});
-  motion2_bf_.clear();
-  map2_bf_.clear();
-  head_bf_.clear();
-  if (bf_ != nullptr) {
-    auto pack = [](const float* src, int out, int in, Packed* dst) {
-      dst->assign(bf16_packed_elements(out, in), 0);
-      pack_bf16_weights(src, out, in, dst->data());
+  const bool f32_packed = bf_ == nullptr && k_->packed_linear != nullptr;
+  ffn1_pk_.assign(a.layers, Packed{});
+  ffn2_pk_.assign(a.layers, Packed{});
+  motion2_pk_ = map2_pk_ = head_pk_ = Packed{};
+  if (bf_ != nullptr || f32_packed) {
+    auto pack = [&](const float* src, int out, int in, Packed* dst) {
+      if (bf_ != nullptr) {
+        dst->bf16.assign(bf16_packed_elements(out, in), 0);
+        pack_bf16_weights(src, out, in, dst->bf16.data());
+      } else {
+        dst->f32.assign(f32_packed_elements(out, in), 0.0f);
+        pack_f32_weights(src, out, in, dst->f32.data());
+      }
     };
     for (int l = 0; l < a.layers; ++l) {
       for (int kind = 0; kind < 3; ++kind) {
         Block& b = blocks_[l * 3 + kind];
-        pack(b.wcat.data(), b.proj, d, &b.wcat_bf);
-        pack(b.wga.data(), d, d, &b.wga_bf);
-        pack(b.w->out_w, d, d, &b.out_bf);
+        pack(b.wcat.data(), b.proj, d, &b.wcat_pk);
+        pack(b.wga.data(), d, d, &b.wga_pk);
+        pack(b.w->out_w, d, d, &b.out_pk);
         if (kind == kMap) {
-          pack(b.w->k_w, d, d, &b.k_bf);
-          pack(b.w->v_w, d, d, &b.v_bf);
+          pack(b.w->k_w, d, d, &b.k_pk);
+          pack(b.w->v_w, d, d, &b.v_pk);
         }
       }
-      pack(w.layers[l].ffn1_w, a.ffn, d, &ffn1_bf_[l]);
-      pack(w.layers[l].ffn2_w, d, a.ffn, &ffn2_bf_[l]);
+      pack(w.layers[l].ffn1_w, a.ffn, d, &ffn1_pk_[l]);
+      pack(w.layers[l].ffn2_w, d, a.ffn, &ffn2_pk_[l]);
     }
-    pack(w.motion2_w, d, d, &motion2_bf_);
-    pack(w.map2_w, d, d, &map2_bf_);
-    pack(w.head_w, a.vocab, d, &head_bf_);
+    pack(w.motion2_w, d, d, &motion2_pk_);
+    pack(w.map2_w, d, d, &map2_pk_);
+    pack(w.head_w, a.vocab, d, &head_pk_);
   }
   resize(edge_wt_, static_cast<std::size_t>(kEdgeFeatures) * eh);
   for (int c = 0; c < eh; ++c) {
@@ -219,7 +224,7 @@ double Predictor::encode_map(const MapSegment* seg, int count, MapCache* c) cons
   if (count == 0) return 0.0;
   k_->linear(c->features.data(), kMapFeatures, count, kMapFeatures, w.map1_w, w.map1_b, d,
              c->tmp.data(), d, LinearMode::kSetRelu);
-  linear(c->tmp.data(), d, count, d, w.map2_w, map2_bf_, w.map2_b, d, c->m.data(), d,
+  linear(c->tmp.data(), d, count, d, w.map2_w, map2_pk_, w.map2_b, d, c->m.data(), d,
          LinearMode::kSet);
   for (int j = 0; j < count; ++j) {
     const float* t = w.type_table + static_cast<std::size_t>(seg[j].type) * d;
@@ -231,9 +236,9 @@ double Predictor::encode_map(const MapSegment* seg, int count, MapCache* c) cons
     const BlockWeights& b = w.layers[l].map;
     const Block& pb = blocks_[l * 3 + kMap];
     k_->layer_norm(c->m.data(), d, count, d, b.ln_src_w, b.ln_src_b, c->mn.data(), d);
-    linear(c->mn.data(), d, count, d, b.k_w, pb.k_bf, b.k_b, d, &c->keys[l * layer_stride], d,
+    linear(c->mn.data(), d, count, d, b.k_w, pb.k_pk, b.k_b, d, &c->keys[l * layer_stride], d,
            LinearMode::kSet);
-    linear(c->mn.data(), d, count, d, b.v_w, pb.v_bf, b.v_b, d, &c->values[l * layer_stride], d,
+    linear(c->mn.data(), d, count, d, b.v_w, pb.v_pk, b.v_b, d, &c->values[l * layer_stride], d,
            LinearMode::kSet);
   }
   return 2.0 * count * (kMapFeatures * d + d * d) + a.layers * 4.0 * count * d * d;
@@ -327,7 +332,7 @@ void Predictor::attention_block(const Block& b, int layer, int kind, int slot, c
   float* agg = ws->agg.data();
   // xn = LN_dst(x); proj = [q | k | v | gate-xn part + gate bias] (self
   // blocks) or [q | gate-xn part + gate bias] (map block): one product.
-  norm_linear(x, n, w.ln_dst_w, w.ln_dst_b, xn, b.wcat.data(), b.wcat_bf, b.bcat.data(), P, proj, P,
+  norm_linear(x, n, w.ln_dst_w, w.ln_dst_b, xn, b.wcat.data(), b.wcat_pk, b.bcat.data(), P, proj, P,
               LinearMode::kSet);
 
   AttentionArgs at;
@@ -386,10 +391,10 @@ void Predictor::attention_block(const Block& b, int layer, int kind, int slot, c
     std::memcpy(z + static_cast<std::size_t>(i) * d,
                 proj + static_cast<std::size_t>(i) * P + gate_col, sizeof(float) * d);
   }
-  linear(agg, d, n, d, b.wga.data(), b.wga_bf, nullptr, d, z, d, LinearMode::kAdd);
+  linear(agg, d, n, d, b.wga.data(), b.wga_pk, nullptr, d, z, d, LinearMode::kAdd);
   k_->gate(z, d, agg, d, n, d);
   // x += Wo (g * agg) + bo.
-  linear(z, d, n, d, w.out_w, b.out_bf, w.out_b, d, x, d, LinearMode::kAdd);
+  linear(z, d, n, d, w.out_w, b.out_pk, w.out_b, d, x, d, LinearMode::kAdd);
 
   double edges = 0.0;
   for (int i = 0; i < n; ++i) edges += e->counts[i];
@@ -436,7 +441,7 @@ void Predictor::forward(int step, const MapCache& map, Workspace* ws) const {
   float* h = ws->hidden.data();
   k_->linear(mf, kMotionFeatures, n, kMotionFeatures, w.motion1_w, w.motion1_b, d, h, d,
              LinearMode::kSetRelu);
-  linear(h, d, n, d, w.motion2_w, motion2_bf_, w.motion2_b, d, x, d, LinearMode::kSet);
+  linear(h, d, n, d, w.motion2_w, motion2_pk_, w.motion2_b, d, x, d, LinearMode::kSet);
   for (int i = 0; i < n; ++i) {
     const float* t = w.token_table + static_cast<std::size_t>(ws->token[i]) * d;
     const float* g = w.ego_table + static_cast<std::size_t>(ws->ego[i] ? 1 : 0) * d;
@@ -451,12 +456,12 @@ void Predictor::forward(int step, const MapCache& map, Workspace* ws) const {
     }
     // x += Linear(ffn -> d)(ReLU(Linear(d -> ffn)(LN(x)))).
     const LayerWeights& lw = w.layers[l];
-    norm_linear(x, n, lw.ffn_ln_w, lw.ffn_ln_b, ws->xn.data(), lw.ffn1_w, ffn1_bf_[l], lw.ffn1_b,
+    norm_linear(x, n, lw.ffn_ln_w, lw.ffn_ln_b, ws->xn.data(), lw.ffn1_w, ffn1_pk_[l], lw.ffn1_b,
                 a.ffn, h, a.ffn, LinearMode::kSetRelu);
-    linear(h, a.ffn, n, a.ffn, lw.ffn2_w, ffn2_bf_[l], lw.ffn2_b, d, x, d, LinearMode::kAdd);
+    linear(h, a.ffn, n, a.ffn, lw.ffn2_w, ffn2_pk_[l], lw.ffn2_b, d, x, d, LinearMode::kAdd);
     ws->flops += 4.0 * n * d * a.ffn;
   }
-  norm_linear(x, n, w.head_ln_w, w.head_ln_b, ws->xn.data(), w.head_w, head_bf_, w.head_b, a.vocab,
+  norm_linear(x, n, w.head_ln_w, w.head_ln_b, ws->xn.data(), w.head_w, head_pk_, w.head_b, a.vocab,
               ws->logits.data(), a.vocab, LinearMode::kSet);
   ws->flops += 2.0 * n * d * a.vocab;
 }

@@ -109,12 +109,17 @@ class Predictor {
   void forward(int step, const MapCache& map, Workspace* ws) const;
 
  private:
-  // bf16 weights (pack_bf16_weights) of one product; empty: float32.
-  using Packed = Buffer<std::uint16_t>;
+  // The packed weights of one product: bf16 (pack_bf16_weights) when the
+  // bf16 kernel runs, else float32 (pack_f32_weights) when the dense kernels
+  // have packed_linear; both empty: `linear` from the row-major weights.
+  struct Packed {
+    Buffer<std::uint16_t> bf16;
+    Buffer<float> f32;
+  };
   struct Block {
     Buffer<float> wcat, bcat;                    // [proj, d], [proj]: q (| k | v) | gate-xn part
     Buffer<float> wga;                           // [d, d] gate weights acting on agg
-    Packed wcat_bf, wga_bf, out_bf, k_bf, v_bf;  // k_bf, v_bf: map block (encode_map)
+    Packed wcat_pk, wga_pk, out_pk, k_pk, v_pk;  // k_pk, v_pk: map block (encode_map)
     Buffer<float> ke_wt;                         // [heads, eh, dh]: Wke per head, transposed
     Buffer<float> ke_t16, ve_t16;                // AttentionArgs::ke_t16 / ve_t16 (16-wide heads)
     const BlockWeights* w = nullptr;
@@ -124,12 +129,14 @@ class Predictor {
                        Workspace* ws) const;
   void edges(int step, const MapCache& map, Workspace* ws) const;
 
-  // y (mode) x w^T + b: the bf16 kernel when wp holds packed weights, else
-  // the float32 one.
+  // y (mode) x w^T + b: the bf16 kernel when wp holds bf16 weights, the
+  // packed float32 product when it holds those, else `linear`.
   void linear(const float* x, int ld_x, int n, int in, const float* w, const Packed& wp,
               const float* b, int out, float* y, int ld_y, LinearMode mode) const {
-    if (bf_ != nullptr && !wp.empty()) {
-      bf_->linear(x, ld_x, n, in, wp.data(), b, out, y, ld_y, mode);
+    if (bf_ != nullptr && !wp.bf16.empty()) {
+      bf_->linear(x, ld_x, n, in, wp.bf16.data(), b, out, y, ld_y, mode);
+    } else if (!wp.f32.empty()) {
+      k_->packed_linear(x, ld_x, n, in, wp.f32.data(), b, out, y, ld_y, mode);
     } else {
       k_->linear(x, ld_x, n, in, w, b, out, y, ld_y, mode);
     }
@@ -143,8 +150,8 @@ class Predictor {
                    const float* w, const Packed& wp, const float* b, int out, float* y, int ld_y,
                    LinearMode mode) const {
     const int d = arch().d;
-    if (bf_ != nullptr && !wp.empty() && d == 64) {
-      bf_->norm_linear(x, d, n, d, g, beta, wp.data(), b, out, y, ld_y, mode);
+    if (bf_ != nullptr && !wp.bf16.empty() && d == 64) {
+      bf_->norm_linear(x, d, n, d, g, beta, wp.bf16.data(), b, out, y, ld_y, mode);
     } else {
       k_->layer_norm(x, d, n, d, g, beta, xn, d);
       linear(xn, d, n, d, w, wp, b, out, y, ld_y, mode);
@@ -154,8 +161,8 @@ class Predictor {
   const Model* model_ = nullptr;
   const DenseKernels* k_ = nullptr;
   const Bf16LinearKernel* bf_ = nullptr;
-  std::vector<Packed> ffn1_bf_, ffn2_bf_;  // [layers]
-  Packed motion2_bf_, map2_bf_, head_bf_;
+  std::vector<Packed> ffn1_pk_, ffn2_pk_;  // [layers]
+  Packed motion2_pk_, map2_pk_, head_pk_;
   Vocabulary vocab_;
   std::vector<Block> blocks_;  // [layers * 3]: temporal, map, agent
   Buffer<float> edge_wt_;      // [6, eh]

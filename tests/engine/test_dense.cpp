@@ -55,6 +55,52 @@ TEST_P(Dense, Linear) {
   }
 }
 
+// The packed float32 product (AVX2 and AVX-512 variants) against a double
+// sum, and against `linear` of the same variant within float32 rounding:
+// the model's shapes, rows around the tile of six, `out` not a multiple of
+// 16 (part blocks), every mode, with and without bias, padded strides.
+TEST_P(Dense, PackedLinear) {
+  const DenseKernels& k = *GetParam();
+  if (k.packed_linear == nullptr) GTEST_SKIP() << k.isa << " has no packed product";
+  std::mt19937 g(13);
+  const int shapes[][3] = {{144, 64, 256}, {144, 128, 64}, {1152, 64, 512}, {0, 4, 4},   {1, 1, 1},
+                           {7, 33, 100},   {13, 64, 17},   {5, 3, 64},      {31, 500, 7}};
+  for (const auto& sh : shapes) {
+    const int n = sh[0], in = sh[1], out = sh[2], ldx = in + 3, ldy = out + 5;
+    const auto x = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldx, g);
+    const auto w = rnd(static_cast<std::size_t>(out) * in, g, 0.3f);
+    const auto b = rnd(out, g);
+    std::vector<float> wp(f32_packed_elements(out, in));
+    pack_f32_weights(w.data(), out, in, wp.data());
+    for (LinearMode mode : {LinearMode::kSet, LinearMode::kSetRelu, LinearMode::kAdd}) {
+      for (const float* bias : {b.data(), static_cast<const float*>(nullptr)}) {
+        const auto y0 = rnd(static_cast<std::size_t>(std::max(n, 1)) * ldy, g);
+        auto y = y0, yl = y0;
+        k.packed_linear(x.data(), ldx, n, in, wp.data(), bias, out, y.data(), ldy, mode);
+        k.linear(x.data(), ldx, n, in, w.data(), bias, out, yl.data(), ldy, mode);
+        for (int i = 0; i < n; ++i) {
+          for (int o = 0; o < out; ++o) {
+            double r = bias != nullptr ? bias[o] : 0.0, abs_sum = 0.0;
+            for (int c = 0; c < in; ++c) {
+              r += static_cast<double>(x[i * ldx + c]) * w[o * in + c];
+              abs_sum += std::abs(static_cast<double>(x[i * ldx + c]) * w[o * in + c]);
+            }
+            if (mode == LinearMode::kAdd) r += y0[i * ldy + o];
+            if (mode == LinearMode::kSetRelu) r = std::max(0.0, r);
+            const double tol = 1e-6 * (abs_sum + std::abs(r) + 1.0);
+            ASSERT_NEAR(y[i * ldy + o], r, tol) << n << "x" << in << "x" << out;
+            ASSERT_NEAR(y[i * ldy + o], yl[i * ldy + o], 2 * tol) << n << "x" << in << "x" << out;
+          }
+          for (int o = out; o < ldy; ++o) ASSERT_EQ(y[i * ldy + o], y0[i * ldy + o]);
+        }
+        for (std::size_t r = static_cast<std::size_t>(n) * ldy; r < y.size(); ++r) {
+          ASSERT_EQ(y[r], y0[r]);  // rows beyond n untouched
+        }
+      }
+    }
+  }
+}
+
 TEST_P(Dense, LayerNormAndGate) {
   const DenseKernels& k = *GetParam();
   std::mt19937 g(2);
