@@ -154,6 +154,38 @@ BENCHMARK(BM_EigenGemm)
     ->ArgNames({"m", "k", "n"})
     ->UseRealTime();
 
+// The packed float32 product (weights packed once, as the engine runs its
+// float32 products) at the same shapes, on the best variant that has it.
+void BM_PackedLinear(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0)), in = static_cast<int>(state.range(1)),
+            out = static_cast<int>(state.range(2));
+  const DenseKernels& k = best_dense_kernels();
+  if (k.packed_linear == nullptr) {
+    state.SkipWithError("these dense kernels have no packed product");
+    return;
+  }
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<float> x(static_cast<std::size_t>(n) * in), w(static_cast<std::size_t>(out) * in),
+      y(static_cast<std::size_t>(n) * out), wp(f32_packed_elements(out, in));
+  for (float& v : x) v = u(rng);
+  for (float& v : w) v = u(rng);
+  pack_f32_weights(w.data(), out, in, wp.data());
+  for (auto _ : state) {
+    k.packed_linear(x.data(), in, n, in, wp.data(), nullptr, out, y.data(), out, LinearMode::kSet);
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * n * in * out * 1e-9 * state.iterations(),
+                                                 benchmark::Counter::kIsRate);
+  state.SetLabel(k.isa);
+}
+BENCHMARK(BM_PackedLinear)
+    ->Args({144, 64, 256})
+    ->Args({512, 512, 512})
+    ->ArgNames({"m", "k", "n"})
+    ->UseRealTime();
+
 // PyTorch reference on the same batch (opt-in: it needs Debian's python3-torch).
 void BM_TorchReference(benchmark::State& state) {
   const char* on = std::getenv("AIMPPI_TORCH_BENCH");
