@@ -90,7 +90,9 @@ class Predictor {
   // bf16: the products of the network whose input is at least 16 wide run
   // with bf16 operands (Bf16LinearKernel) when this CPU has AVX512_BF16 and
   // the dense kernels are the AVX-512 ones; otherwise (or with bf16 false)
-  // everything stays float32, no error.
+  // everything stays float32, no error: those products then run from
+  // float32 weights packed here (DenseKernels::packed_linear) on the AVX2 and
+  // AVX-512 variants, from the row-major weights (`linear`) on the baseline.
   Status init(const Model& model, std::string_view isa, bool bf16 = false);
 
   const ModelArch& arch() const { return model_->arch(); }

@@ -77,9 +77,11 @@ void local_target(Pose current, Pose target, float box_length, float box_width, 
   }
 }
 
-// The corner distance of the float offsets: the double sum of the squares is
-// exact up to its one rounding (24-bit significands square within 53 bits),
-// so this is the float hypot without hypotf's call, and the same bits.
+// The corner distance of the float offsets: the squares are exact in double
+// (24-bit significands square within 53 bits), the sum and the root round
+// once each, then the conversion to float. glibc's hypotf computes the same
+// (the same bits on 150 M random pairs; Tokens.MatchingIsThePlainLoopOfHypot),
+// without the call.
 inline float corner_distance(float dx, float dy) {
   const double x = dx, y = dy;
   return static_cast<float>(std::sqrt(x * x + y * y));
