@@ -67,6 +67,19 @@ inline __m128 sum4x16(__m512 p0, __m512 p1, __m512 p2, __m512 p3) {
 }
 #endif
 
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
+// A source's value row (64 floats) is read after the softmax: fetched while
+// its scores are formed (its four cache lines otherwise stall the
+// aggregation).
+inline void prefetch_row64(const float* row) {
+  const char* p = reinterpret_cast<const char*>(row);
+  _mm_prefetch(p, _MM_HINT_T0);
+  _mm_prefetch(p + 64, _MM_HINT_T0);
+  _mm_prefetch(p + 128, _MM_HINT_T0);
+  _mm_prefetch(p + 192, _MM_HINT_T0);
+}
+#endif
+
 #if defined(__AVX512F__)
 // One row of the four-head attention at the shipped widths (head and edge
 // width 16), whole: the scores stored source-major (score[4 j + h]), so the
@@ -86,13 +99,7 @@ inline void attention_row_h4(const AttentionArgs& a, const float* q, const float
   __m128 mx = _mm_setzero_ps();
   for (int j = 0; j < m; ++j) {
     const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
-    // The value row is read after the softmax: fetch it now (its four
-    // cache lines otherwise stall the aggregation below).
-    const char* vj = reinterpret_cast<const char*>(a.values + static_cast<long>(src[j]) * a.ld_kv);
-    _mm_prefetch(vj, _MM_HINT_T0);
-    _mm_prefetch(vj + 64, _MM_HINT_T0);
-    _mm_prefetch(vj + 128, _MM_HINT_T0);
-    _mm_prefetch(vj + 192, _MM_HINT_T0);
+    prefetch_row64(a.values + static_cast<long>(src[j]) * a.ld_kv);
     const __m512 ej = _mm512_loadu_ps(e + j * 16);
     const __m512 p0 = _mm512_fmadd_ps(e0, ej, _mm512_mul_ps(q0, _mm512_loadu_ps(kj)));
     const __m512 p1 = _mm512_fmadd_ps(e1, ej, _mm512_mul_ps(q1, _mm512_loadu_ps(kj + 16)));
@@ -175,11 +182,7 @@ inline void attention_row_h4(const AttentionArgs& a, const float* q, const float
   __m128 mx = _mm_setzero_ps();
   for (int j = 0; j < m; ++j) {
     const float* kj = a.keys + static_cast<long>(src[j]) * a.ld_kv;
-    const char* vj = reinterpret_cast<const char*>(a.values + static_cast<long>(src[j]) * a.ld_kv);
-    _mm_prefetch(vj, _MM_HINT_T0);
-    _mm_prefetch(vj + 64, _MM_HINT_T0);
-    _mm_prefetch(vj + 128, _MM_HINT_T0);
-    _mm_prefetch(vj + 192, _MM_HINT_T0);
+    prefetch_row64(a.values + static_cast<long>(src[j]) * a.ld_kv);
     const __m256 elo = _mm256_loadu_ps(e + j * 16), ehi = _mm256_loadu_ps(e + j * 16 + 8);
     auto head = [&](int h) {
       const float* qh = q + 16 * h;
