@@ -115,6 +115,11 @@ Status InteractionStage::setup(const PlannerOptions& o, const engine::Model& mod
   m.scratch.resize(m.units);
   for (auto& s : m.scratch) size_scratch(s, m.samples);
   size_scratch(m.diag, 1);
+  m.plan_cx.assign(static_cast<std::size_t>(m.steps) + 1, 0.0f);
+  m.plan_cy.assign(static_cast<std::size_t>(m.steps) + 1, 0.0f);
+  m.near_d2.assign(m.rollouts, 0.0f);
+  m.near_plan.assign(m.rollouts, 0);
+  m.near_agent.assign(m.rollouts, 0);
 
   // Circle footprints: `circles` equal circles covering each box along its
   // length (radius = half the diagonal of one slice).

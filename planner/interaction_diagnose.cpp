@@ -76,35 +76,50 @@ void InteractionStage::diagnose(const ChosenPath& plan, const float* weights, in
     d.chosen.risk += m.opt.risk.w_soft * p + (p > m.opt.risk.threshold ? m.opt.risk.w_hard : 0.0);
   }
   // Intents: in each rollout, the nearest approach between the plan's and
-  // the agent's paths (any two times); within reach, the one that gets
-  // there first passes first.
+  // the agent's paths (any two times, the first nearest in plan-step then
+  // agent-step order); within reach, the one that gets there first passes
+  // first. The rollouts are the inner loop (contiguous in the output).
   const float reach = m.geometry.ego_radius + m.geometry.agent_radius;
   const float off = static_cast<float>(m.center_offset);
+  for (int i = 0; i <= m.steps; ++i) {
+    m.plan_cx[i] = px[i] + off * std::cos(ph[i]);
+    m.plan_cy[i] = py[i] + off * std::sin(ph[i]);
+  }
+  const int rollouts = m.rollouts, agent_steps = kStepsPerToken * m.tokens;
+  float* near_d2 = m.near_d2.data();
+  int* near_plan = m.near_plan.data();
+  int* near_agent = m.near_agent.data();
   for (int a = 1; a < m.agents; ++a) {
     AgentIntent in;
     in.id = m.agent_id[a];
     in.ood = m.agent_ood[a];
     const float* w_final =
         &s.weights[(static_cast<std::size_t>(a) * m.tokens + (m.tokens - 1)) * m.rollouts];
-    for (int b = 0; b < m.rollouts; ++b) {
-      float best_d2 = std::numeric_limits<float>::infinity();
-      int ke = 0, ka = 0;
-      for (int i = 0; i <= m.steps; ++i) {
-        const float ex = px[i] + off * std::cos(ph[i]), ey = py[i] + off * std::sin(ph[i]);
-        for (int j = 0; j < kStepsPerToken * m.tokens; ++j) {
-          const std::size_t at = out.pose_index(best, a, j, b);
-          const float dx = out.x[at] - ex, dy = out.y[at] - ey;
+    for (int b = 0; b < rollouts; ++b) {
+      near_d2[b] = std::numeric_limits<float>::infinity();
+      near_plan[b] = near_agent[b] = 0;
+    }
+    for (int i = 0; i <= m.steps; ++i) {
+      const float ex = m.plan_cx[i], ey = m.plan_cy[i];
+      for (int j = 0; j < agent_steps; ++j) {
+        const std::size_t at = out.pose_index(best, a, j, 0);
+        const float* xs = &out.x[at];
+        const float* ys = &out.y[at];
+        for (int b = 0; b < rollouts; ++b) {
+          const float dx = xs[b] - ex, dy = ys[b] - ey;
           const float d2 = dx * dx + dy * dy;
-          if (d2 < best_d2) {
-            best_d2 = d2;
-            ke = i;
-            ka = j + 1;
+          if (d2 < near_d2[b]) {
+            near_d2[b] = d2;
+            near_plan[b] = i;
+            near_agent[b] = j + 1;
           }
         }
       }
-      if (best_d2 > reach * reach) {
+    }
+    for (int b = 0; b < rollouts; ++b) {
+      if (near_d2[b] > reach * reach) {
         in.p_no_conflict += w_final[b];
-      } else if (ke <= ka) {
+      } else if (near_plan[b] <= near_agent[b]) {
         in.p_yield += w_final[b];
       } else {
         in.p_proceed += w_final[b];

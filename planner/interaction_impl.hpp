@@ -94,6 +94,11 @@ struct InteractionStage::Impl {
   };
   std::vector<Scratch> scratch;
   Scratch diag;  // for diagnose()
+  // diagnose()'s intents: the plan's box centres [steps + 1], and per
+  // rollout the nearest approach so far (squared distance, plan step,
+  // agent step) [rollouts].
+  AlignedVector<float> plan_cx, plan_cy, near_d2;
+  std::vector<int> near_plan, near_agent;
 
   const kernels::RiskGeometry& geometry_of(int a) const {
     return agent_ood[a] != 0 ? ood_geometry : geometry;
